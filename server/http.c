@@ -28,6 +28,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "api/checks.h"
 #include "api/provenance.h"
 #include "api/design.h"
 #include "api/runner.h"
@@ -40,6 +41,7 @@
 #include "server/log.h"
 #include "server/gzip.h"
 #include "server/retention.h"
+#include "server/runs_meta.h"
 #include "server/traj.h"
 #include "server/utf8.h"
 
@@ -71,7 +73,15 @@ typedef enum {
   R_COUNT
 } route_kind;
 
-enum { M_GET = 1, M_POST = 2, M_DELETE = 4, M_HEAD = 8, M_OPTIONS = 16, M_OTHER = 32 };
+enum {
+  M_GET = 1,
+  M_POST = 2,
+  M_DELETE = 4,
+  M_HEAD = 8,
+  M_OPTIONS = 16,
+  M_OTHER = 32,
+  M_PATCH = 64
+};
 
 typedef struct req req;
 typedef enum MHD_Result (*handler_fn)(server *s, struct MHD_Connection *c, req *r);
@@ -93,6 +103,7 @@ static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_get(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_cancel(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_patch(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_events(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_result(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r);
@@ -108,40 +119,50 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
  *   with '.'), {view} a render view name; a trailing "..." matches the prefix.
  * alias: another path for the same route. get/post/del: the handler of each method (NULL =
  *   405; HEAD is GET without the body, OPTIONS is answered for every route).
- * writes: the methods that need the bearer token. */
+ * writes: the methods that need the bearer token.
+ * qget/qpost: the query parameters GET (and HEAD) / POST accept, comma-separated ("" =
+ *   none; "*render" = render_http.h's list); any other is a 400 naming it, on every route.
+ *   NULL = the handler checks its own. DELETE and PATCH take none.
+ * patch: the PATCH handler (NULL = 405). */
 typedef struct route_def {
   const char *path, *alias;
   handler_fn get, post, del;
   unsigned writes;
+  const char *qget, *qpost;
+  handler_fn patch;
 } route_def;
+
+#define Q_LIST "status,limit,page_token,name,label,created_after"
+#define Q_TRAJ "format,channels,t0,t1,stride,reduce,points"
 
 static const route_def routes[R_COUNT] = {
     [R_NONE] = {"unmatched", NULL, NULL, NULL, NULL, 0},
-    [R_ROOT] = {"/", "/index.html", h_root, NULL, NULL, 0},
-    [R_STATIC] = {"/static/{file}", NULL, h_static, NULL, NULL, 0},
-    [R_HEALTH] = {"/healthz", NULL, h_health, NULL, NULL, 0},
-    [R_READY] = {"/readyz", NULL, h_ready, NULL, NULL, 0},
-    [R_METRICS] = {"/metrics", NULL, h_metrics, NULL, NULL, 0},
-    [R_OPENAPI] = {"/openapi.json", "/v1/openapi.json", h_openapi, NULL, NULL, 0},
-    [R_VALIDATE] = {"/v1/validate", NULL, NULL, h_validate, NULL, 0},
-    [R_DESIGN] = {"/v1/design", NULL, NULL, h_design, NULL, 0},
-    [R_STATICS] = {"/v1/statics", NULL, NULL, h_statics, NULL, 0},
-    [R_STABILITY] = {"/v1/stability", NULL, NULL, h_stability, NULL, 0},
-    [R_EXAMPLES] = {"/v1/examples", NULL, h_examples, NULL, NULL, 0},
-    [R_EXAMPLE] = {"/v1/examples/{name}", NULL, h_example, NULL, NULL, 0},
-    [R_RUNS] = {"/v1/runs", NULL, h_list, h_submit, NULL, M_POST},
-    [R_RUN] = {"/v1/runs/{id}", NULL, h_get, NULL, h_cancel, M_DELETE},
-    [R_CANCEL] = {"/v1/runs/{id}:cancel", NULL, NULL, h_cancel, NULL, M_POST},
-    [R_EVENTS] = {"/v1/runs/{id}/events", NULL, h_events, NULL, NULL, 0},
-    [R_RESULT] = {"/v1/runs/{id}/result", NULL, h_result, NULL, NULL, 0},
-    [R_SCENARIO] = {"/v1/runs/{id}/scenario", NULL, h_scenario, NULL, NULL, 0},
-    [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", NULL, h_spectrum, NULL, NULL, 0},
-    [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0},
-    [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0},
+    [R_ROOT] = {"/", "/index.html", h_root, NULL, NULL, 0, "", ""},
+    [R_STATIC] = {"/static/{file}", NULL, h_static, NULL, NULL, 0, "", ""},
+    [R_HEALTH] = {"/healthz", NULL, h_health, NULL, NULL, 0, "", ""},
+    [R_READY] = {"/readyz", NULL, h_ready, NULL, NULL, 0, "", ""},
+    [R_METRICS] = {"/metrics", NULL, h_metrics, NULL, NULL, 0, "", ""},
+    [R_OPENAPI] = {"/openapi.json", "/v1/openapi.json", h_openapi, NULL, NULL, 0, "", ""},
+    [R_VALIDATE] = {"/v1/validate", NULL, NULL, h_validate, NULL, 0, "", ""},
+    [R_DESIGN] = {"/v1/design", NULL, NULL, h_design, NULL, 0, "", ""},
+    [R_STATICS] = {"/v1/statics", NULL, NULL, h_statics, NULL, 0, "", ""},
+    [R_STABILITY] = {"/v1/stability", NULL, NULL, h_stability, NULL, 0, "", ""},
+    [R_EXAMPLES] = {"/v1/examples", NULL, h_examples, NULL, NULL, 0, "", ""},
+    [R_EXAMPLE] = {"/v1/examples/{name}", NULL, h_example, NULL, NULL, 0, "", ""},
+    [R_RUNS] = {"/v1/runs", NULL, h_list, h_submit, NULL, M_POST, Q_LIST, "label,note"},
+    [R_RUN] = {"/v1/runs/{id}", NULL, h_get, NULL, h_cancel, M_DELETE | M_PATCH, "", "", h_patch},
+    [R_CANCEL] = {"/v1/runs/{id}:cancel", NULL, NULL, h_cancel, NULL, M_POST, "", ""},
+    [R_EVENTS] = {"/v1/runs/{id}/events", NULL, h_events, NULL, NULL, 0, "last_event_id", ""},
+    [R_RESULT] = {"/v1/runs/{id}/result", NULL, h_result, NULL, NULL, 0, "", ""},
+    [R_SCENARIO] = {"/v1/runs/{id}/scenario", NULL, h_scenario, NULL, NULL, 0, "", ""},
+    [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", NULL, h_spectrum, NULL, NULL, 0, "channels,nseg", ""},
+    [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0, Q_TRAJ, ""},
+    [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0, "*render", ""},
 };
 
 static unsigned route_methods(const route_def *rd) {
-  return (rd->get ? M_GET : 0u) | (rd->post ? M_POST : 0u) | (rd->del ? M_DELETE : 0u);
+  return (rd->get ? M_GET : 0u) | (rd->post ? M_POST : 0u) | (rd->del ? M_DELETE : 0u) |
+         (rd->patch ? M_PATCH : 0u);
 }
 
 static unsigned method_bit(const char *m) {
@@ -150,6 +171,7 @@ static unsigned method_bit(const char *m) {
   if (strcmp(m, "DELETE") == 0) return M_DELETE;
   if (strcmp(m, "HEAD") == 0) return M_HEAD;
   if (strcmp(m, "OPTIONS") == 0) return M_OPTIONS;
+  if (strcmp(m, "PATCH") == 0) return M_PATCH;
   return M_OTHER;
 }
 
@@ -165,6 +187,8 @@ static const char *method_label(unsigned bit) {
     return "HEAD";
   case M_OPTIONS:
     return "OPTIONS";
+  case M_PATCH:
+    return "PATCH";
   default:
     return "OTHER";
   }
@@ -505,6 +529,10 @@ static cJSON *run_json(const store_run *r) {
   else
     cJSON_AddNullToObject(o, "error");
   if (r->idem_key[0]) cJSON_AddStringToObject(o, "idempotency_key", r->idem_key);
+  cJSON *labels = parse_json(r->labels);
+  cJSON_AddItemToObject(o, "labels", cJSON_IsObject(labels) ? labels : cJSON_CreateObject());
+  if (!cJSON_IsObject(labels)) cJSON_Delete(labels);
+  cJSON_AddStringToObject(o, "note", r->note ? r->note : "");
   cJSON *l = cJSON_AddObjectToObject(o, "links");
   char b[160];
   snprintf(b, sizeof b, "/v1/runs/%s", r->id);
@@ -515,6 +543,8 @@ static cJSON *run_json(const store_run *r) {
   cJSON_AddStringToObject(l, "result", b);
   snprintf(b, sizeof b, "/v1/runs/%s/trajectory", r->id);
   cJSON_AddStringToObject(l, "trajectory", b);
+  snprintf(b, sizeof b, "/v1/runs/%s/scenario", r->id);
+  cJSON_AddStringToObject(l, "scenario", b);
   return o;
 }
 
@@ -609,7 +639,19 @@ static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r) {
   cJSON_AddStringToObject(o, "name", sc->name);
   cJSON_AddNumberToObject(o, "nodes", (double)sc->total_nodes);
   cJSON_AddNumberToObject(o, "steps", sc->total_steps);
+  double rows, per_row;
+  server_output_size(sc, &rows, &per_row);
+  cJSON *out = cJSON_AddObjectToObject(o, "output");
+  cJSON_AddNumberToObject(out, "rows", rows);
+  cJSON_AddNumberToObject(out, "values_per_row", per_row);
+  cJSON_AddNumberToObject(out, "bytes_estimate", rows * per_row * SERVER_BYTES_PER_VALUE);
+  cJSON *w = cJSON_AddArrayToObject(o, "warnings"); /* api/checks.h */
+  int wrc = api_scenario_warnings(sc, rows, per_row, SERVER_BYTES_PER_VALUE, w);
   api_scenario_free(sc);
+  if (wrc) {
+    cJSON_Delete(o);
+    return internal_error(s, c, r, "the model could not be built");
+  }
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
@@ -705,6 +747,49 @@ static int refuse_early(server *s, struct MHD_Connection *c) {
   return 1;
 }
 
+/* Every value of the query parameter `name`, in order. */
+typedef struct arg_values {
+  const char *name;
+  const char *v[RUNS_MAX_LABELS + 1];
+  int n, more;
+} arg_values;
+
+static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value) {
+  (void)kind;
+  arg_values *a = cls;
+  if (!key || strcmp(key, a->name) != 0) return MHD_YES;
+  if (a->n < (int)(sizeof a->v / sizeof a->v[0]))
+    a->v[a->n++] = value ? value : "";
+  else
+    a->more = 1;
+  return MHD_YES;
+}
+
+static void args_named(struct MHD_Connection *c, const char *name, arg_values *a) {
+  memset(a, 0, sizeof *a);
+  a->name = name;
+  MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_arg, a);
+}
+
+/* POST /v1/runs?label=k:v&note=...: the new run's labels (JSON text into *labels, NULL if
+ * none) and its note, checked. 0, or -1 with errs filled. */
+static int submit_meta(struct MHD_Connection *c, char **labels, api_errors *errs) {
+  memset(errs, 0, sizeof *errs);
+  *labels = NULL;
+  arg_values a;
+  args_named(c, "label", &a);
+  if (a.more) api_errors_add(errs, "label", "a run has at most %d labels", RUNS_MAX_LABELS);
+  cJSON *o = cJSON_CreateObject();
+  for (int i = 0; i < a.n && !errs->n; i++)
+    runs_label_arg(o, a.v[i], "label", errs);
+  const char *note = query(c, "note");
+  if (note) runs_note_check(note, "note", errs);
+  if (!errs->n && o->child) *labels = cJSON_PrintUnformatted(o);
+  cJSON_Delete(o);
+  return errs->n ? -1 : 0;
+}
+
 static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   const char *key = header(c, "Idempotency-Key");
   if (key && (strlen(key) == 0 || strlen(key) >= sizeof((store_run *)0)->idem_key)) {
@@ -714,13 +799,23 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
                    "header", NULL);
   }
   api_errors errs;
+  char *labels = NULL;
+  if (submit_meta(c, &labels, &errs)) {
+    free(labels);
+    return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "bad-parameter", "Invalid query parameter", NULL,
+                   &errs, "parameter", NULL);
+  }
   api_scenario *sc = parse_scenario(s, r, &errs);
-  if (!sc) return validation_problem(s, c, r, &errs);
+  if (!sc) {
+    free(labels);
+    return validation_problem(s, c, r, &errs);
+  }
   double rows, per_row, used;
   server_output_size(sc, &rows, &per_row);
   double need = rows * per_row * SERVER_BYTES_PER_VALUE;
   if (server_quota_room(s, need, &used) != 0) {
     api_scenario_free(sc);
+    free(labels);
     api_errors e = {0};
     api_errors_add(&e, "/simulation/output_dt_s",
                    "this run needs about %.1f MB; the data directory holds %.1f MB of its %.1f "
@@ -739,14 +834,25 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
     store_run old;
     if (store_find_idem(s->st, key, &old) == STORE_OK) {
       store_run_clear(&old);
+      free(labels);
       return idem_replay(s, c, r, key, run.hash);
     }
   }
-  if (new_run_id(run.id)) return internal_error(s, c, r, "cannot generate a run id");
+  if (new_run_id(run.id)) {
+    free(labels);
+    return internal_error(s, c, r, "cannot generate a run id");
+  }
   run.state = RUN_QUEUED;
   run.created_s = jobs_now();
   run.scenario = r->body;
+  run.labels = labels;
+  run.note = (char *)(uintptr_t)query(c, "note");
   int rc = jobs_submit(s->jobs, &run);
+  run.note = NULL;
+  if (rc != STORE_OK) {
+    free(labels);
+    run.labels = NULL;
+  }
   if (rc == JOBS_FULL) return queue_full(s, c, r);
   if (rc == STORE_CONFLICT && key) return idem_replay(s, c, r, key, run.hash);
   if (rc == JOBS_STORAGE) return storage_problem(s, c, r);
@@ -758,12 +864,17 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   if (rc != STORE_OK) return internal_error(s, c, r, "could not store the run");
   server_purge(s);
   run.scenario = NULL;
-  return reply_run(s, c, r, MHD_HTTP_ACCEPTED, &run, 0);
+  run.note = (char *)(uintptr_t)query(c, "note");
+  enum MHD_Result out = reply_run(s, c, r, MHD_HTTP_ACCEPTED, &run, 0);
+  run.note = NULL;
+  store_run_clear(&run);
+  return out;
 }
 
+/* GET /v1/runs?status=&name=&label=&created_after=&limit=&page_token= (newest first). */
 static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r) {
   api_errors errs = {0};
-  unsigned mask = 0;
+  store_filter f = {.state_mask = 0};
   const char *st = query(c, "status");
   if (st && *st) {
     char buf[128];
@@ -775,29 +886,40 @@ static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r) {
         api_errors_add(&errs, "status",
                        "unknown state '%s' (queued, running, succeeded, failed, cancelled)", t);
       else
-        mask |= 1u << k;
+        f.state_mask |= 1u << k;
     }
   } else {
-    mask = (1u << RUN_STATE_COUNT) - 1;
+    f.state_mask = (1u << RUN_STATE_COUNT) - 1;
   }
   long limit = 50;
   const char *lt = query(c, "limit");
   if (lt && parse_long(lt, 1, 500, &limit))
     api_errors_add(&errs, "limit", "must be an integer 1..500");
-  long long before = 0;
+  f.name = query(c, "name");
+  if (f.name && strlen(f.name) >= sizeof((store_run *)0)->name)
+    api_errors_add(&errs, "name", "is longer than a run name (95 bytes)");
+  const char *ca = query(c, "created_after");
+  if (ca && runs_parse_time(ca, &f.created_after_s))
+    api_errors_add(&errs, "created_after",
+                   "must be an RFC 3339 date-time (2026-12-17T18:00:00Z) or a date (2026-12-17)");
+  arg_values la;
+  args_named(c, "label", &la);
+  for (int i = 0; i < la.n; i++)
+    runs_filter_label(&f, la.v[i], &errs);
   const char *pt = query(c, "page_token");
-  if (pt && *pt) {
-    char *end;
-    before = strtoll(pt, &end, 16);
-    if (*end || before <= 0) api_errors_add(&errs, "page_token", "not a token from this server");
-  }
-  if (errs.n)
+  if (pt && runs_page_token_parse(&f, pt, &f.before))
+    api_errors_add(&errs, "page_token",
+                   "not a token of this listing (a token holds its filters: repeat them "
+                   "unchanged, or start again without page_token)");
+  if (errs.n) {
+    runs_filter_free(&f);
     return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "bad-parameter", "Invalid query parameter", NULL,
                    &errs, "parameter", NULL);
+  }
   store_run *runs = calloc((size_t)limit, sizeof *runs);
-  if (!runs) return internal_error(s, c, r, "out of memory");
   int n = 0, more = 0;
-  if (store_list(s->st, mask, before, (int)limit, runs, &n, &more) != STORE_OK) {
+  if (!runs || store_query(s->st, &f, (int)limit, runs, &n, &more) != STORE_OK) {
+    runs_filter_free(&f);
     free(runs);
     return internal_error(s, c, r, "listing runs failed");
   }
@@ -808,14 +930,58 @@ static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r) {
     store_run_clear(&runs[i]);
   }
   if (more && n > 0) {
-    char tok[32];
-    snprintf(tok, sizeof tok, "%llx", runs[n - 1].seq);
+    char tok[RUNS_TOKEN_LEN];
+    runs_page_token(&f, runs[n - 1].seq, tok);
     cJSON_AddStringToObject(o, "next_page_token", tok);
   } else {
     cJSON_AddNullToObject(o, "next_page_token");
   }
+  runs_filter_free(&f);
   free(runs);
   return reply_json(s, c, r, MHD_HTTP_OK, o);
+}
+
+/* PATCH /v1/runs/{id}: a JSON merge patch (RFC 7396) of the run's labels and note. The
+ * labels are written compare-and-set, so two patches at once both apply. */
+static enum MHD_Result h_patch(server *s, struct MHD_Connection *c, req *r) {
+  for (int attempt = 0; attempt < 8; attempt++) {
+    store_run run;
+    int rc = store_get(s->st, r->param, 0, &run);
+    if (rc == STORE_NOTFOUND) return not_found(s, c, r, "no run with this id");
+    if (rc != STORE_OK) return internal_error(s, c, r, "reading the run failed");
+    cJSON *labels = parse_json(run.labels);
+    if (!cJSON_IsObject(labels)) {
+      cJSON_Delete(labels);
+      labels = cJSON_CreateObject();
+    }
+    api_errors errs = {0};
+    char *note = NULL;
+    int note_set = 0;
+    if (runs_meta_patch(r->body, r->len, labels, &note, &note_set, &errs)) {
+      cJSON_Delete(labels);
+      store_run_clear(&run);
+      return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "validation", "Invalid patch",
+                     "the body is a JSON merge patch of {labels, note}", &errs, "pointer", NULL);
+    }
+    char *text = cJSON_PrintUnformatted(labels);
+    cJSON_Delete(labels);
+    rc = text ? store_set_meta(s->st, r->param, run.labels, text, note_set ? note : NULL)
+              : STORE_EIO;
+    free(text);
+    free(note);
+    store_run_clear(&run);
+    if (rc == STORE_CONFLICT) continue; /* labels changed since read: apply to the new ones */
+    if (rc == STORE_NOTFOUND) return not_found(s, c, r, "no run with this id");
+    if (rc != STORE_OK) return internal_error(s, c, r, "storing the labels failed");
+    if (store_get(s->st, r->param, 0, &run) != STORE_OK)
+      return internal_error(s, c, r, "reading the run failed");
+    enum MHD_Result out = reply_json(s, c, r, MHD_HTTP_OK, run_json(&run));
+    store_run_clear(&run);
+    return out;
+  }
+  const char *hdrs[] = {"Retry-After", "1", NULL};
+  return problem(s, c, r, MHD_HTTP_CONFLICT, "busy", "Concurrent edits",
+                 "the run's labels kept changing; retry", NULL, NULL, hdrs);
 }
 
 static enum MHD_Result h_get(server *s, struct MHD_Connection *c, req *r) {
@@ -1104,20 +1270,6 @@ static const char *get_arg(void *u, const char *name) {
   return query(u, name);
 }
 
-typedef struct unknown_args {
-  api_errors *errs;
-} unknown_args;
-
-static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char *key,
-                                 const char *value) {
-  (void)kind;
-  (void)value;
-  unknown_args *u = cls;
-  if (key && !rhttp_param_known(key))
-    api_errors_add(u->errs, key, "unknown parameter; allowed: %s", rhttp_param_names);
-  return MHD_YES;
-}
-
 static void render_resume(void *arg) {
   MHD_resume_connection(arg);
 }
@@ -1159,8 +1311,6 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
     return not_found(s, c, r, "no such view; the views are system, profile, track, attitude");
   api_errors *errs = calloc(1, sizeof *errs);
   if (!errs) return internal_error(s, c, r, "out of memory");
-  unknown_args ua = {errs};
-  MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, check_arg, &ua);
   rhttp_params p;
   rhttp_parse_params(r->view, get_arg, c, &p, errs);
   if (errs->n) {
@@ -1339,14 +1489,17 @@ static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r) 
 /* The handler of the request's method (precheck has answered 404 and 405). */
 static enum MHD_Result dispatch(server *s, struct MHD_Connection *c, req *r) {
   const route_def *rd = &routes[r->route];
-  handler_fn h = r->method == M_POST ? rd->post : r->method == M_DELETE ? rd->del : rd->get;
+  handler_fn h = r->method == M_POST     ? rd->post
+                 : r->method == M_DELETE ? rd->del
+                 : r->method == M_PATCH  ? rd->patch
+                                         : rd->get;
   return h ? h(s, c, r) : not_found(s, c, r, "no such route");
 }
 
 static void allow_header(unsigned methods, char *buf, size_t len) {
   buf[0] = 0;
   size_t n = 0;
-  static const unsigned order[] = {M_GET, M_HEAD, M_POST, M_DELETE, M_OPTIONS};
+  static const unsigned order[] = {M_GET, M_HEAD, M_POST, M_PATCH, M_DELETE, M_OPTIONS};
   unsigned m = methods | M_OPTIONS | ((methods & M_GET) ? M_HEAD : 0);
   for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
     if (m & order[i])
@@ -1430,13 +1583,14 @@ static int has_body(struct MHD_Connection *c) {
   return header(c, "Transfer-Encoding") || (cl && strtoull(cl, NULL, 10) > 0);
 }
 
-static int json_content_type(struct MHD_Connection *c) {
+static int json_content_type(struct MHD_Connection *c, int merge_patch) {
   const char *t = header(c, "Content-Type");
   if (!t) return 0;
   while (*t == ' ')
     t++;
   size_t n = strcspn(t, "; ");
-  return n == 16 && strncasecmp(t, "application/json", 16) == 0;
+  return (n == 16 && strncasecmp(t, "application/json", 16) == 0) ||
+         (merge_patch && n == 28 && strncasecmp(t, "application/merge-patch+json", 28) == 0);
 }
 
 static int authorized(server *s, struct MHD_Connection *c) {
@@ -1475,6 +1629,55 @@ static enum MHD_Result add_len(void *cls, enum MHD_ValueKind kind, const char *k
   (void)kind;
   *(size_t *)cls += strlen(key) + (value ? strlen(value) : 0) + 4;
   return MHD_YES;
+}
+
+/* Query parameters against a route row's list (route_def.qget/qpost). */
+typedef struct arg_check {
+  const char *allowed;
+  api_errors errs;
+} arg_check;
+
+static int arg_in_list(const char *list, const char *key) {
+  if (strcmp(list, "*render") == 0) return rhttp_param_known(key);
+  size_t n = strlen(key);
+  for (const char *p = list; *p;) {
+    size_t k = strcspn(p, ",");
+    if (k == n && strncmp(p, key, n) == 0) return 1;
+    p += k + (p[k] == ',');
+  }
+  return 0;
+}
+
+static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+                                 const char *value) {
+  (void)kind;
+  (void)value;
+  arg_check *a = cls;
+  if (!key || arg_in_list(a->allowed, key)) return MHD_YES;
+  const char *list = strcmp(a->allowed, "*render") == 0 ? rhttp_param_names : a->allowed;
+  if (*list)
+    api_errors_add(&a->errs, key, "unknown query parameter; this route takes: %s", list);
+  else
+    api_errors_add(&a->errs, key, "unknown query parameter; this route takes none");
+  return MHD_YES;
+}
+
+/* 1 if the request has a query parameter its route does not take (answered 400). */
+static int unknown_args(server *s, struct MHD_Connection *c, req *r, const char *allowed,
+                        enum MHD_Result *res) {
+  arg_check *a = calloc(1, sizeof *a);
+  if (!a) {
+    *res = internal_error(s, c, r, "out of memory");
+    return 1;
+  }
+  a->allowed = allowed;
+  MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, check_arg, a);
+  int bad = a->errs.n > 0;
+  if (bad)
+    *res = problem(s, c, r, MHD_HTTP_BAD_REQUEST, "bad-parameter", "Invalid query parameter", NULL,
+                   &a->errs, "parameter", NULL);
+  free(a);
+  return bad;
 }
 
 /* The first call of a request: route, method, auth and size checks. Returns 1 if it
@@ -1544,13 +1747,15 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
                 NULL, NULL, hdrs);
     return 1;
   }
-  if ((eff == M_POST || eff == M_DELETE) && !origin_ok(s, c)) {
+  const char *allowed = eff == M_GET ? rd->qget : eff == M_POST ? rd->qpost : "";
+  if (allowed && unknown_args(s, c, r, allowed, res)) return 1;
+  if ((eff == M_POST || eff == M_DELETE || eff == M_PATCH) && !origin_ok(s, c)) {
     *res = problem(s, c, r, MHD_HTTP_FORBIDDEN, "cross-origin", "Cross-origin request refused",
                    "this Origin may not send POST or DELETE here (see serve --cors)", NULL, NULL,
                    NULL);
     return 1;
   }
-  if (eff == M_POST && has_body(c) && !json_content_type(c)) {
+  if ((eff == M_POST || eff == M_PATCH) && has_body(c) && !json_content_type(c, eff == M_PATCH)) {
     *res = problem(s, c, r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE, "unsupported-media-type",
                    "Content-Type must be application/json",
                    "send 'Content-Type: application/json' (curl: -H 'Content-Type: "

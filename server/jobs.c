@@ -156,11 +156,22 @@ static void publish(jobs *j, const char *id, const char *type, cJSON *data) {
   sse_hub_notify(j->hub, id);
 }
 
+/* One log line per run transition: "run <id> <from> -> <to>", the error's code and where
+ * for a failure. */
+static void log_transition(const char *id, run_state from, run_state to, const cJSON *error) {
+  const cJSON *code = cJSON_GetObjectItemCaseSensitive(error, "code");
+  const cJSON *where = cJSON_GetObjectItemCaseSensitive(error, "where");
+  SRV_LOG(INFO, "run %s %s -> %s%s%s%s%s", id, run_state_names[from], run_state_names[to],
+          cJSON_IsString(code) ? " code=" : "", cJSON_IsString(code) ? code->valuestring : "",
+          cJSON_IsString(where) ? " where=" : "", cJSON_IsString(where) ? where->valuestring : "");
+}
+
 static int transition(jobs *j, const char *id, run_state from, run_state to, const char *result,
                       cJSON *error, const char *ev_type, cJSON *ev) {
   char *e = error ? cJSON_PrintUnformatted(error) : NULL;
   char *t = json_text(ev);
   int rc = store_transition(j->st, id, from, to, jobs_now(), result, e, ev_type, t);
+  if (rc == STORE_OK) log_transition(id, from, to, error);
   if (rc == STORE_EIO && from == RUN_RUNNING) {
     /* the end of a run must be recorded: keep it and retry when the store can write */
     storage_fault(j, "the store could not record that run %s %s", id, ev_type);
@@ -207,6 +218,7 @@ static int retry_deferred(jobs *j) {
     next = d->next;
     int rc = store_transition(j->st, d->id, RUN_RUNNING, d->to, jobs_now(), d->result, d->error,
                               d->ev_type, d->ev);
+    if (rc == STORE_OK) log_transition(d->id, RUN_RUNNING, d->to, NULL);
     if (rc == STORE_EIO) {
       d->next = keep;
       keep = d;
@@ -719,6 +731,7 @@ int jobs_submit_at(jobs *j, const store_run *r, int priority, unsigned flags) {
     char *t = json_text(ev);
     rc = store_insert(j->st, r, "queued", t);
     free(t);
+    if (rc == STORE_OK) SRV_LOG(INFO, "run %s queued name=%s", r->id, r->name);
     if (rc == STORE_EIO) {
       pthread_mutex_unlock(&j->mu);
       storage_fault(j, "the store could not record a new run");

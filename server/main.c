@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/checks.h"
 #include "api/design.h"
 #include "api/exit_codes.h"
 #include "api/file.h"
@@ -18,6 +19,7 @@
 #include "api/stability.h"
 #include "api/trajectory.h"
 #include "server/batch_cli.h"
+#include "server/limits.h"
 #include "server/render_cli.h"
 #include "server/serve.h"
 
@@ -112,8 +114,21 @@ static int cmd_validate(int argc, char **argv) {
   printf("%s: valid: %d points, %d lines, %ld nodes, %.0f steps of %g s with %s\n", argv[1],
          sc->system.n_points, sc->system.n_lines, sc->total_nodes, sc->total_steps, sc->run.dt_s,
          sc->run.integrator->name);
+  double rows, per_row;
+  server_output_size(sc, &rows, &per_row);
+  printf("%s: output: %.0f rows x %.0f values, about %.1f MB\n", argv[1], rows, per_row,
+         rows * per_row * SERVER_BYTES_PER_VALUE / 1048576.0);
+  cJSON *w = cJSON_CreateArray();
+  rc = api_scenario_warnings(sc, rows, per_row, SERVER_BYTES_PER_VALUE, w);
   api_scenario_free(sc);
-  return 0;
+  const cJSON *it;
+  cJSON_ArrayForEach(it, w) {
+    printf("%s: warning: %s: %s\n", argv[1], cJSON_GetObjectItem(it, "code")->valuestring,
+           cJSON_GetObjectItem(it, "message")->valuestring);
+  }
+  cJSON_Delete(w);
+  if (rc) fprintf(stderr, "%s: the model could not be built for the checks\n", argv[1]);
+  return rc ? EXIT_INTERNAL : 0;
 }
 
 /* Prints the errors of a request the way load() does. */

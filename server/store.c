@@ -1,8 +1,11 @@
 /* server/store.c - backend dispatch and the run-state name table. */
 #include "server/store.h"
 
+#include <ctype.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <cjson/cJSON.h>
 
 const char *const run_state_names[RUN_STATE_COUNT] = {"queued", "running", "succeeded", "failed",
                                                       "cancelled"};
@@ -73,7 +76,9 @@ void store_run_clear(store_run *r) {
   free(r->scenario);
   free(r->result);
   free(r->error);
-  r->scenario = r->result = r->error = NULL;
+  free(r->labels);
+  free(r->note);
+  r->scenario = r->result = r->error = r->labels = r->note = NULL;
 }
 
 void store_events_clear(store_event *ev, int n) {
@@ -81,4 +86,71 @@ void store_events_clear(store_event *ev, int n) {
     free(ev[i].data);
     ev[i].data = NULL;
   }
+}
+
+/* ASCII case-insensitive substring test. */
+static int contains_ci(const char *hay, const char *needle) {
+  size_t n = strlen(needle);
+  for (const char *p = hay; *p; p++) {
+    size_t i = 0;
+    while (i < n && p[i] && tolower((unsigned char)p[i]) == tolower((unsigned char)needle[i]))
+      i++;
+    if (i == n) return 1;
+  }
+  return n == 0;
+}
+
+int store_filter_match(const store_filter *f, const store_run *r) {
+  if (!(f->state_mask & (1u << r->state))) return 0;
+  if (f->before > 0 && r->seq >= f->before) return 0;
+  if (f->name && !contains_ci(r->name, f->name)) return 0;
+  if (f->created_after_s > 0 && !(r->created_s > f->created_after_s)) return 0;
+  if (f->nlabels == 0) return 1;
+  cJSON *l = r->labels ? cJSON_Parse(r->labels) : NULL;
+  int ok = 1;
+  for (int i = 0; i < f->nlabels && ok; i++) {
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(l, f->label_keys[i]);
+    ok = cJSON_IsString(v) &&
+         (!f->label_values[i] || strcmp(v->valuestring, f->label_values[i]) == 0);
+  }
+  cJSON_Delete(l);
+  return ok;
+}
+
+/* store_query for a backend without its own: pages through list() and filters here. */
+static int query_by_list(store *s, const store_filter *f, int max, store_run *out, int *n,
+                         int *more) {
+  enum { PAGE = 64 };
+  store_run page[PAGE];
+  long long before = f->before;
+  *n = 0;
+  *more = 0;
+  for (;;) {
+    int got = 0, page_more = 0;
+    int rc = s->type->list(s, f->state_mask, before, PAGE, page, &got, &page_more);
+    if (rc != STORE_OK) return rc;
+    for (int i = 0; i < got; i++) {
+      if (*more || !store_filter_match(f, &page[i])) {
+        store_run_clear(&page[i]);
+      } else if (*n == max) {
+        *more = 1;
+        store_run_clear(&page[i]);
+      } else {
+        out[(*n)++] = page[i];
+      }
+    }
+    if (*more || !page_more || got == 0) return STORE_OK;
+    before = page[got - 1].seq;
+  }
+}
+
+int store_query(store *s, const store_filter *f, int max, store_run *out, int *n, int *more) {
+  if (s->type->query) return s->type->query(s, f, max, out, n, more);
+  return query_by_list(s, f, max, out, n, more);
+}
+
+int store_set_meta(store *s, const char *id, const char *old_labels, const char *labels,
+                   const char *note) {
+  if (!s->type->set_meta) return STORE_EIO;
+  return s->type->set_meta(s, id, old_labels, labels, note);
 }

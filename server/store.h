@@ -57,7 +57,23 @@ typedef struct store_run {
   char *scenario;                          /* scenario JSON text (owned; NULL when not loaded) */
   char *result; /* summary JSON text (owned; NULL if none or not loaded) */
   char *error;  /* error JSON text (owned; NULL if none) */
+  char *labels; /* labels: a JSON object of string values (owned; NULL = none); always loaded */
+  char *note;   /* free text note (owned; NULL = none); always loaded */
 } store_run;
+
+/* A filtered listing (store_query). Every condition given must hold. */
+#define STORE_FILTER_LABELS 8
+typedef struct store_filter {
+  unsigned state_mask;    /* runs whose state bit (1 << state) is set */
+  long long before;       /* seq < before (the page cursor); 0 = from the newest */
+  const char *name;       /* a substring of the name, ASCII case-insensitive; NULL = any */
+  double created_after_s; /* created strictly after (unix s); 0 = any */
+  int nlabels;
+  /* labels[k] must be present; with a non-NULL value, equal to it. Keys are
+   * [A-Za-z0-9][A-Za-z0-9._/-]* (server/runs_meta.h checks them). */
+  const char *label_keys[STORE_FILTER_LABELS];
+  const char *label_values[STORE_FILTER_LABELS];
+} store_filter;
 
 typedef struct store_event {
   long long seq; /* 1, 2, ... per run: the SSE event id */
@@ -102,6 +118,15 @@ typedef struct store_type {
   /* Deletes terminal runs finished before before_s; *n gets how many. ids (up to max)
    * are returned so the caller can delete their files. */
   int (*purge)(store *s, double before_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+  /* Runs matching f, newest first, at most max; *n filled; *more 1 if more exist. May be
+   * NULL: store_query then filters the pages of list() itself. */
+  int (*query)(store *s, const store_filter *f, int max, store_run *out, int *n, int *more);
+  /* Sets labels (JSON object text) and note, compare-and-set: only while the stored labels
+   * text equals old_labels (NULL or "{}" = none stored), else STORE_CONFLICT. note NULL =
+   * unchanged, "" = cleared. STORE_NOTFOUND if no such run. insert() stores r->labels and
+   * r->note too. */
+  int (*set_meta)(store *s, const char *id, const char *old_labels, const char *labels,
+                  const char *note);
 } store_type;
 
 struct store {
@@ -131,6 +156,11 @@ int store_events(store *s, const char *id, long long after, int max, store_event
 int store_count(store *s, long counts[RUN_STATE_COUNT]);
 int store_ids_in_state(store *s, run_state st, char (*ids)[STORE_ID_LEN], int max, int *n);
 int store_purge(store *s, double before_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+int store_query(store *s, const store_filter *f, int max, store_run *out, int *n, int *more);
+int store_set_meta(store *s, const char *id, const char *old_labels, const char *labels,
+                   const char *note);
+/* 1 if r matches f (the filter that store_query applies; backends may use it). */
+int store_filter_match(const store_filter *f, const store_run *r);
 
 /* Frees the owned strings of a run / of n events (the structs themselves are the
  * caller's). */

@@ -13,6 +13,8 @@
  *        created, started, finished, fraction, sim_t, attempts, cancel_requested,
  *        scenario, result, error)
  *   events(run_id, seq, type, data, created; PK (run_id, seq))
+ * runs(labels, note) were added later: add_meta_columns() adds them to older files on open
+ * (labels: a JSON object text, matched with json_extract).
  */
 #include <errno.h>
 #include <pthread.h>
@@ -50,6 +52,20 @@ static const char schema_sql[] =
     " run_id TEXT NOT NULL, seq INTEGER NOT NULL, type TEXT NOT NULL, data TEXT NOT NULL,"
     " created REAL NOT NULL DEFAULT 0, PRIMARY KEY(run_id, seq)) WITHOUT ROWID;"
     "PRAGMA user_version = 1;";
+
+/* Adds runs.labels and runs.note to a file that lacks them (idempotent). */
+static int add_meta_columns(sqlite3 *db) {
+  sqlite3_stmt *st = NULL;
+  if (sqlite3_prepare_v2(db, "SELECT labels, note FROM runs LIMIT 0", -1, &st, NULL) == SQLITE_OK) {
+    sqlite3_finalize(st);
+    return 0;
+  }
+  return sqlite3_exec(
+             db, "ALTER TABLE runs ADD COLUMN labels TEXT; ALTER TABLE runs ADD COLUMN note TEXT;",
+             NULL, NULL, NULL) == SQLITE_OK
+             ? 0
+             : -1;
+}
 
 static sqlite_store *S(store *s) {
   return (sqlite_store *)s;
@@ -135,7 +151,7 @@ static int sq_open(const char *location, store **out, char *err, size_t errlen) 
   }
   sqlite3_busy_timeout(s->db, 5000);
   if (exec(s, "PRAGMA journal_mode=WAL;") || exec(s, "PRAGMA synchronous=NORMAL;") ||
-      exec(s, "PRAGMA foreign_keys=ON;") || exec(s, schema_sql)) {
+      exec(s, "PRAGMA foreign_keys=ON;") || exec(s, schema_sql) || add_meta_columns(s->db)) {
     snprintf(err, errlen, "cannot initialise '%s': %s", path, sqlite3_errmsg(s->db));
     sqlite3_close(s->db);
     pthread_mutex_destroy(&s->mu);
@@ -177,8 +193,8 @@ static int sq_insert(store *base, const store_run *r, const char *ev_type, const
   pthread_mutex_lock(&s->mu);
   int out = STORE_EIO;
   if (exec(s, "BEGIN IMMEDIATE")) goto done;
-  sqlite3_stmt *st = prep(s, "INSERT INTO runs(id, state, name, hash, idem_key, created, scenario)"
-                             " VALUES(?, ?, ?, ?, ?, ?, ?)");
+  sqlite3_stmt *st = prep(s, "INSERT INTO runs(id, state, name, hash, idem_key, created, scenario,"
+                             " labels, note) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) goto rollback;
   sqlite3_bind_text(st, 1, r->id, -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st, 2, run_state_names[r->state], -1, SQLITE_STATIC);
@@ -187,6 +203,8 @@ static int sq_insert(store *base, const store_run *r, const char *ev_type, const
   bind_text(st, 5, r->idem_key[0] ? r->idem_key : NULL);
   sqlite3_bind_double(st, 6, r->created_s);
   bind_text(st, 7, r->scenario ? r->scenario : "");
+  bind_text(st, 8, r->labels && strcmp(r->labels, "{}") != 0 ? r->labels : NULL);
+  bind_text(st, 9, r->note && *r->note ? r->note : NULL);
   int rc = sqlite3_step(st);
   sqlite3_finalize(st);
   if (rc == SQLITE_CONSTRAINT) {
@@ -209,7 +227,7 @@ done:
 
 #define RUN_COLS                                                                                   \
   "seq, id, state, name, hash, COALESCE(idem_key, ''), created, started, finished, fraction, "     \
-  "sim_t, attempts, cancel_requested, error"
+  "sim_t, attempts, cancel_requested, error, labels, note"
 
 static void read_run(sqlite3_stmt *st, store_run *r, int full) {
   memset(r, 0, sizeof *r);
@@ -230,9 +248,11 @@ static void read_run(sqlite3_stmt *st, store_run *r, int full) {
   r->attempts = sqlite3_column_int(st, 11);
   r->cancel_requested = sqlite3_column_int(st, 12);
   r->error = col_dup(st, 13);
+  r->labels = col_dup(st, 14);
+  r->note = col_dup(st, 15);
   if (full) {
-    r->scenario = col_dup(st, 14);
-    r->result = col_dup(st, 15);
+    r->scenario = col_dup(st, 16);
+    r->result = col_dup(st, 17);
   }
 }
 
@@ -488,6 +508,95 @@ done:
   return out;
 }
 
+static int sq_query(store *base, const store_filter *f, int max, store_run *out, int *n,
+                    int *more) {
+  sqlite_store *s = S(base);
+  *n = 0;
+  *more = 0;
+  char in[128] = "";
+  size_t len = 0;
+  for (int k = 0; k < RUN_STATE_COUNT; k++)
+    if (f->state_mask & (1u << k))
+      len +=
+          (size_t)snprintf(in + len, sizeof in - len, "%s'%s'", len ? "," : "", run_state_names[k]);
+  if (!len) return STORE_OK;
+  char sql[2048];
+  size_t sl = (size_t)snprintf(sql, sizeof sql,
+                               "SELECT " RUN_COLS " FROM runs WHERE state IN (%s)"
+                               " AND (?1 <= 0 OR seq < ?1) AND (?2 IS NULL OR"
+                               " instr(lower(name), lower(?2)) > 0) AND created > ?3",
+                               in);
+  /* label keys are [A-Za-z0-9._/-] (checked by the caller): safe inside a JSON path */
+  for (int i = 0; i < f->nlabels && sl < sizeof sql; i++)
+    sl += (size_t)snprintf(sql + sl, sizeof sql - sl,
+                           f->label_values[i]
+                               ? " AND json_extract(labels, ?%d) IS ?%d"
+                               : " AND json_type(labels, ?%d) = 'text' AND ?%d IS NULL",
+                           5 + 2 * i, 6 + 2 * i);
+  if (sl < sizeof sql) snprintf(sql + sl, sizeof sql - sl, " ORDER BY seq DESC LIMIT ?4");
+  pthread_mutex_lock(&s->mu);
+  sqlite3_stmt *st = prep(s, sql);
+  int out_rc = STORE_EIO;
+  if (st) {
+    sqlite3_bind_int64(st, 1, f->before);
+    bind_text(st, 2, f->name && *f->name ? f->name : NULL);
+    sqlite3_bind_double(st, 3, f->created_after_s);
+    sqlite3_bind_int(st, 4, max + 1);
+    for (int i = 0; i < f->nlabels; i++) {
+      char path[96];
+      snprintf(path, sizeof path, "$.\"%s\"", f->label_keys[i]);
+      sqlite3_bind_text(st, 5 + 2 * i, path, -1, SQLITE_TRANSIENT);
+      bind_text(st, 6 + 2 * i, f->label_values[i]);
+    }
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+      if (*n == max) {
+        *more = 1;
+        break;
+      }
+      read_run(st, &out[(*n)++], 0);
+    }
+    out_rc = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : fail(s, "query runs");
+    sqlite3_finalize(st);
+  }
+  pthread_mutex_unlock(&s->mu);
+  return out_rc;
+}
+
+static int sq_set_meta(store *base, const char *id, const char *old_labels, const char *labels,
+                       const char *note) {
+  sqlite_store *s = S(base);
+  pthread_mutex_lock(&s->mu);
+  sqlite3_stmt *st = prep(s, "UPDATE runs SET labels = ?2,"
+                             " note = CASE WHEN ?3 IS NULL THEN note WHEN ?3 = '' THEN NULL"
+                             "   ELSE ?3 END"
+                             " WHERE id = ?1 AND COALESCE(labels, '{}') = COALESCE(?4, '{}')");
+  int out = STORE_EIO;
+  if (st) {
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_TRANSIENT);
+    bind_text(st, 2, labels && strcmp(labels, "{}") != 0 ? labels : NULL);
+    bind_text(st, 3, note);
+    bind_text(st, 4, old_labels);
+    int rc = sqlite3_step(st);
+    if (rc != SQLITE_DONE) {
+      out = fail(s, "set meta");
+    } else if (sqlite3_changes(s->db)) {
+      out = STORE_OK;
+    } else {
+      sqlite3_stmt *q = prep(s, "SELECT 1 FROM runs WHERE id = ?");
+      out = STORE_CONFLICT;
+      if (q) {
+        sqlite3_bind_text(q, 1, id, -1, SQLITE_TRANSIENT);
+        if (sqlite3_step(q) != SQLITE_ROW) out = STORE_NOTFOUND;
+        sqlite3_finalize(q);
+      }
+    }
+    sqlite3_finalize(st);
+  }
+  pthread_mutex_unlock(&s->mu);
+  return out;
+}
+
 const store_type store_sqlite_type = {
     .name = "sqlite",
     .open = sq_open,
@@ -504,4 +613,6 @@ const store_type store_sqlite_type = {
     .count = sq_count,
     .ids_in_state = sq_ids_in_state,
     .purge = sq_purge,
+    .query = sq_query,
+    .set_meta = sq_set_meta,
 };
