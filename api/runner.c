@@ -45,18 +45,19 @@ static double wall_now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static cJSON *stats_json(const sim_stats *s, const char *unit) {
+/* A channel's statistics in its output unit (f: output value per sim value, > 0). */
+static cJSON *stats_json(const sim_stats *s, const char *unit, double f) {
   cJSON *o = cJSON_CreateObject();
   cJSON_AddStringToObject(o, "unit", unit);
-  cJSON_AddNumberToObject(o, "mean", s->mean);
-  cJSON_AddNumberToObject(o, "std", sim_stats_std(s));
-  cJSON_AddNumberToObject(o, "std_detrended", sim_stats_std_detrended(s));
-  cJSON_AddNumberToObject(o, "rms", sim_stats_rms(s));
-  cJSON_AddNumberToObject(o, "min", s->min);
-  cJSON_AddNumberToObject(o, "max", s->max);
+  cJSON_AddNumberToObject(o, "mean", f * s->mean);
+  cJSON_AddNumberToObject(o, "std", f * sim_stats_std(s));
+  cJSON_AddNumberToObject(o, "std_detrended", f * sim_stats_std_detrended(s));
+  cJSON_AddNumberToObject(o, "rms", f * sim_stats_rms(s));
+  cJSON_AddNumberToObject(o, "min", f * s->min);
+  cJSON_AddNumberToObject(o, "max", f * s->max);
   if (isfinite(s->initial) && s->n > 0) { /* 002: displacements from the initial equilibrium */
-    cJSON_AddNumberToObject(o, "initial", s->initial);
-    cJSON_AddNumberToObject(o, "rms_about_initial", sim_stats_rms_about_initial(s));
+    cJSON_AddNumberToObject(o, "initial", f * s->initial);
+    cJSON_AddNumberToObject(o, "rms_about_initial", f * sim_stats_rms_about_initial(s));
   }
   return o;
 }
@@ -285,7 +286,7 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
   cJSON_AddItemToObject(out, "warnings", warnings);
   cJSON *jc = cJSON_AddObjectToObject(out, "channels");
   for (int k = 0; k < ch->n; k++)
-    cJSON_AddItemToObject(jc, ch->ch[k].name, stats_json(&stats[k], ch->ch[k].unit));
+    cJSON_AddItemToObject(jc, ch->ch[k].name, stats_json(&stats[k], ch->ch[k].unit, ss->scale[k]));
   int exrc = api_extremes_json(tap.ex, jc, out);
   api_extremes_free(tap.ex);
   if (exrc) {

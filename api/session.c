@@ -35,6 +35,27 @@ static void act_sample(void *a, const sim_model *m, const sim_data *d, double *e
   }
 }
 
+double api_channel_out(sim_channel *c) {
+  if (c->kind != SIM_CH_RIGID || c->comp > 4) return 1.0;
+  size_t n = strlen(c->name);
+  if (n + 4 < sizeof c->name) memcpy(c->name + n, "_deg", 5);
+  c->unit = "deg";
+  return 1.0 / SIM_DEG;
+}
+
+/* The sim's row in output units, then the caller's callback. */
+static int out_sample(void *user, double t_s, const double *row, int n) {
+  api_session *s = user;
+  for (int k = 0; k < n; k++)
+    s->out_row[k] = s->scale[k] * row[k];
+  return s->user_sample ? s->user_sample(s->user, t_s, s->out_row, n) : 0;
+}
+
+static int out_progress(void *user, double t_s, double fraction) {
+  api_session *s = user;
+  return s->user_progress ? s->user_progress(s->user, t_s, fraction) : 0;
+}
+
 /* The model's channels, the controller's, the leash pulls. */
 static sim_channels *make_channels(const api_session *s) {
   const sim_model *m = s->m;
@@ -94,10 +115,18 @@ int api_session_open(const api_scenario *sc, api_session_start start, api_sessio
     if (m->points[m->lines[l].point_b].is_aerostat) s->leash[s->n_leash++] = l;
   s->ch = make_channels(s);
   s->row = s->ch ? calloc((size_t)s->ch->n + 1, sizeof(double)) : NULL;
+  s->out_row = s->ch ? calloc((size_t)s->ch->n + 1, sizeof(double)) : NULL;
+  s->scale = s->ch ? calloc((size_t)s->ch->n + 1, sizeof(double)) : NULL;
   s->stats = s->ch ? calloc((size_t)s->ch->n + 1, sizeof(sim_stats)) : NULL;
-  if (!s->ch || !s->row || !s->stats) {
+  if (!s->ch || !s->row || !s->out_row || !s->scale || !s->stats) {
     rc = sim_error_set(err, SIM_ENOMEM, 0, "session", "out of memory");
     goto fail;
+  }
+  for (int k = 0; k < s->ch->n; k++)
+    s->scale[k] = api_channel_out(&s->ch->ch[k]);
+  if (start == API_SESSION_NO_INITIAL) {
+    *out = s;
+    return 0;
   }
 
   /* the initial state */
@@ -134,9 +163,12 @@ int api_session_run(api_session *s, double duration_s, void *user,
   if (!rep) rep = &own;
   sim_run_config cfg = s->sc->run;
   cfg.duration_s = duration_s;
-  sim_run_hooks hooks = {.user = user,
-                         .on_sample = on_sample,
-                         .on_progress = on_progress,
+  s->user = user;
+  s->user_sample = on_sample;
+  s->user_progress = on_progress;
+  sim_run_hooks hooks = {.user = s,
+                         .on_sample = out_sample,
+                         .on_progress = on_progress ? out_progress : NULL,
                          .actuator = s,
                          .before_step = s->ctl ? act_step : NULL,
                          .before_sample = act_sample};
@@ -147,6 +179,8 @@ void api_session_close(api_session *s) {
   if (!s) return;
   free(s->stats);
   free(s->row);
+  free(s->out_row);
+  free(s->scale);
   sim_channels_free(s->ch);
   sim_control_free(s->ctl);
   sim_data_free(s->d);

@@ -29,7 +29,8 @@
 /* How the initial state is reached. */
 typedef enum {
   API_SESSION_AS_SCENARIO, /* the scenario's simulation.initial (static equilibrium or as given) */
-  API_SESSION_EQUILIBRIUM  /* always the static equilibrium (statics, stability) */
+  API_SESSION_EQUILIBRIUM, /* always the static equilibrium (statics, stability) */
+  API_SESSION_NO_INITIAL   /* the model and its channels only (not runnable: the channel list) */
 } api_session_start;
 
 typedef struct api_session_initial {
@@ -47,9 +48,14 @@ typedef struct api_session {
   int n_ctl;                        /* the controller's channels (SIM_CH_EXTRA, first) */
   int n_leash;                      /* leash pull channels (3 per line, after the controller's) */
   int leash[API_SESSION_MAX_LEASH]; /* lines whose end b is an aerostat */
-  sim_channels *ch;                 /* every recorded channel */
-  double *row;                      /* ch->n: the latest sampled row */
-  sim_stats *stats;                 /* ch->n: statistics of the latest api_session_run */
+  sim_channels *ch;                 /* every recorded channel, named and united as output */
+  double *row;                      /* ch->n: the latest sampled row (sim units) */
+  double *scale;                    /* ch->n: output value = scale * sim value (api_channel_out) */
+  double *out_row;                  /* ch->n: the latest row in output units */
+  void *user;                       /* the running api_session_run's callbacks */
+  int (*user_sample)(void *user, double t_s, const double *row, int n);
+  int (*user_progress)(void *user, double t_s, double fraction);
+  sim_stats *stats; /* ch->n: statistics of the latest api_session_run */
   api_session_initial initial;
 } api_session;
 
@@ -59,9 +65,17 @@ typedef struct api_session {
 int api_session_open(const api_scenario *sc, api_session_start start, api_session **out,
                      sim_error *err);
 
+/* Output units of the channels (the trajectory, the summary, the renders' recorded path):
+ * angles are in degrees, every other channel in SI. The rigid bodies' angle channels
+ * (sim: "<point>.psi|theta|phi|alpha|beta" in rad) are output as
+ * "<point>.psi_deg|theta_deg|phi_deg|alpha_deg|beta_deg" in deg, so that a file says its
+ * unit and an older file (rad, without the suffix) is still read right. Renames c to its
+ * output name and unit; returns the factor from the sim value to the output value. */
+double api_channel_out(sim_channel *c);
 /* Steps the session from its current time for duration_s (s) of simulated time with the
  * scenario's integrator, step and sampling (sim_run): user's on_sample gets every row
- * of s->ch (time first), on_progress the progress. Returns 0, SIM_CANCELLED when a
+ * of s->ch (time first) in output units (api_channel_out), on_progress the progress.
+ * s->stats stay in sim units (multiply by s->scale). Returns 0, SIM_CANCELLED when a
  * callback stopped it, or < 0 with err filled. rep may be NULL. */
 int api_session_run(api_session *s, double duration_s, void *user,
                     int (*on_sample)(void *user, double t_s, const double *row, int n),

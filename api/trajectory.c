@@ -9,6 +9,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/traj_index.h"
+
 int api_traj_write_header(FILE *f, const sim_channels *ch) {
   if (fputs("t_s", f) == EOF) return -1;
   for (int k = 0; k < ch->n; k++)
@@ -37,8 +39,10 @@ struct api_traj_reader {
   char **names; /* ncol, into header */
   int ncol;
   slot s[SLOTS];
-  int cur;  /* slot of the latest row */
-  int rows; /* valid rows back from cur (0..SLOTS) */
+  int cur;         /* slot of the latest row */
+  int rows;        /* valid rows back from cur (0..SLOTS) */
+  long long data0; /* offset of the first row (after the header) */
+  char *path;      /* the file's path (the index's name) */
 };
 
 int api_traj_split(char *line, char **tok, int n) {
@@ -70,13 +74,15 @@ int api_traj_open(const char *path, api_traj_reader **out) {
     return API_TRAJ_ENOFILE; /* the header is not written yet */
   }
   r->header[n - 1] = 0;
+  r->data0 = (long long)n;
+  r->path = strdup(path);
   r->ncol = 1;
   for (char *p = r->header; *p; p++)
     r->ncol += *p == ',';
   r->names = calloc((size_t)r->ncol, sizeof *r->names);
   for (int i = 0; i < SLOTS; i++)
     r->s[i].tok = calloc((size_t)r->ncol, sizeof(char *));
-  if (!r->names || !r->s[0].tok || !r->s[1].tok || !r->s[2].tok) {
+  if (!r->names || !r->path || !r->s[0].tok || !r->s[1].tok || !r->s[2].tok) {
     api_traj_close(r);
     return API_TRAJ_ENOMEM;
   }
@@ -91,6 +97,7 @@ void api_traj_close(api_traj_reader *r) {
   if (r->f) fclose(r->f);
   free(r->header);
   free(r->names);
+  free(r->path);
   for (int i = 0; i < SLOTS; i++) {
     free(r->s[i].line);
     free(r->s[i].tok);
@@ -128,6 +135,14 @@ int api_traj_next(api_traj_reader *r) {
   r->cur = k;
   if (r->rows < SLOTS) r->rows++;
   return 1;
+}
+
+int api_traj_seek_time(api_traj_reader *r, double t_s) {
+  if (!(t_s > -INFINITY)) return 0;
+  long long off = api_traj_index_find(r->path, r->data0, t_s);
+  if (off < 0 || fseeko(r->f, (off_t)off, SEEK_SET) != 0) return -1;
+  r->rows = 0;
+  return 0;
 }
 
 void api_traj_back(api_traj_reader *r) {

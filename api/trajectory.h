@@ -41,6 +41,12 @@ int api_traj_find(const api_traj_reader *r, const char *name);
 /* Reads the next complete row: 1, 0 at the end (or a row still being written), -1 on a
  * malformed row (wrong column count; it is skipped, the next call goes on) or no memory. */
 int api_traj_next(api_traj_reader *r);
+/* Moves to a row at or before the first row with t >= t_s (s), through the file's time
+ * index (api/traj_index.h, built or extended as needed), so that a window late in a long
+ * file is not read from the start; api_traj_next then reads on from there (the rows kept
+ * before are forgotten). Nothing happens for t_s = -inf. 0, or -1 on an I/O error (the
+ * reader is then at an unknown row: close it). */
+int api_traj_seek_time(api_traj_reader *r, double t_s);
 /* Forgets the latest row (once after each api_traj_next): the row before is latest again. */
 void api_traj_back(api_traj_reader *r);
 /* Rows available back from the latest (0, 1, 2 or 3). */

@@ -8,6 +8,7 @@
 
 #include "render/mesh.h"
 #include "render/views.h"
+#include "sim/consts.h"
 #include "sim/line.h"
 #include "sim/rigid.h"
 #include "sim/run.h"
@@ -15,15 +16,16 @@
 struct render_builder {
   const sim_model *m;
   render_builder_config cfg;
-  int ia;          /* aerostat point or -1 */
-  int ri;          /* its rigid body or -1 */
-  int *pos_col;    /* 3 n_nodes */
-  int *ten_col;    /* n_elements, -1 = not recorded */
-  int *len_col;    /* n_lines, -1 = the defined length */
-  int wind_col[3]; /* air at the aerostat, -1 = none */
-  int att_col[3];  /* psi theta phi of the aerostat's rigid body, -1 = none */
-  int tgt_col[3];  /* control.target_x/y/z, -1 = none */
-  int cp_col[3];   /* the controlled point's position */
+  int ia;              /* aerostat point or -1 */
+  int ri;              /* its rigid body or -1 */
+  int *pos_col;        /* 3 n_nodes */
+  int *ten_col;        /* n_elements, -1 = not recorded */
+  int *len_col;        /* n_lines, -1 = the defined length */
+  int wind_col[3];     /* air at the aerostat, -1 = none */
+  int att_col[3];      /* psi theta phi of the aerostat's rigid body, -1 = none */
+  double att_scale[3]; /* column value -> rad: SIM_DEG for "_deg" columns, 1 for older files */
+  int tgt_col[3];      /* control.target_x/y/z, -1 = none */
+  int cp_col[3];       /* the controlled point's position */
   render_tension_source source;
   /* per-row keeps */
   long rows, seen, stride;
@@ -147,7 +149,14 @@ render_builder *render_builder_create(const sim_model *m, int ncol, const char *
       if (c->index == b->ia) b->wind_col[c->comp] = col;
       break;
     case SIM_CH_RIGID:
-      if (c->index == b->ri && c->comp < 3) b->att_col[c->comp] = col;
+      if (c->index == b->ri && c->comp < 3) {
+        /* "<point>.psi_deg" (degrees, api_channel_out), else an older file's "<point>.psi" */
+        char dn[sizeof c->name + 4];
+        snprintf(dn, sizeof dn, "%s_deg", c->name);
+        int dcol = lookup(idx, ncol, dn);
+        b->att_col[c->comp] = dcol >= 0 ? dcol : col;
+        b->att_scale[c->comp] = dcol >= 0 ? SIM_DEG : 1.0;
+      }
       break;
     case SIM_CH_ELEM_TENSION:
       b->ten_col[c->index] = col;
@@ -271,7 +280,7 @@ void render_builder_add(render_builder *b, double t, render_row_get get, const v
       b->trace[3 * k + j] = get(u, pc[j]);
   }
   b->trace_t[k] = t;
-  b->trace_psi[k] = b->att_col[0] >= 0 ? get(u, b->att_col[0]) : 0.0;
+  b->trace_psi[k] = b->att_col[0] >= 0 ? b->att_scale[0] * get(u, b->att_col[0]) : 0.0;
   b->focal_uv[2 * k] = uv[0];
   b->focal_uv[2 * k + 1] = uv[1];
   b->focal_e[k] = e;
@@ -313,7 +322,7 @@ int render_builder_state(render_builder *b, double t, render_row_get get, const 
   if (b->ri >= 0 && b->att_col[0] >= 0 && b->att_col[1] >= 0 && b->att_col[2] >= 0) {
     st->has_attitude = 1;
     for (int j = 0; j < 3; j++)
-      st->euler[j] = get(u, b->att_col[j]);
+      st->euler[j] = b->att_scale[j] * get(u, b->att_col[j]);
     *body = &b->body;
   }
   int nf = 0;

@@ -28,6 +28,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "api/channels.h"
 #include "api/checks.h"
 #include "api/provenance.h"
 #include "api/design.h"
@@ -70,6 +71,7 @@ typedef enum {
   R_SPECTRUM,
   R_TRAJ,
   R_RENDER,
+  R_CHANNELS,
   R_COUNT
 } route_kind;
 
@@ -110,6 +112,7 @@ static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_channels(server *s, struct MHD_Connection *c, req *r);
 
 /* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
  * all come from here; a new route is a row (and an enum value).
@@ -158,6 +161,7 @@ static const route_def routes[R_COUNT] = {
     [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", NULL, h_spectrum, NULL, NULL, 0, "channels,nseg", ""},
     [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0, Q_TRAJ, ""},
     [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0, "*render", ""},
+    [R_CHANNELS] = {"/v1/runs/{id}/channels", NULL, h_channels, NULL, NULL, 0, "", ""},
 };
 
 static unsigned route_methods(const route_def *rd) {
@@ -1068,6 +1072,29 @@ static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r) {
       reply_text(s, c, r, MHD_HTTP_OK, "application/json", run.scenario, strlen(run.scenario));
   store_run_clear(&run);
   return out;
+}
+
+/* GET /v1/runs/{id}/channels: name, unit, description of every channel (api/channels.h) */
+static enum MHD_Result h_channels(server *s, struct MHD_Connection *c, req *r) {
+  store_run run;
+  int rc = store_get(s->st, r->param, 1, &run);
+  if (rc == STORE_NOTFOUND) return not_found(s, c, r, "no run with this id");
+  if (rc != STORE_OK || !run.scenario) {
+    store_run_clear(&run);
+    return internal_error(s, c, r, "reading the run failed");
+  }
+  api_errors *errs = calloc(1, sizeof *errs);
+  api_scenario *sc = NULL;
+  int prc = errs ? api_scenario_parse(run.scenario, strlen(run.scenario), &sc, errs) : -1;
+  free(errs);
+  store_run_clear(&run);
+  if (prc) return internal_error(s, c, r, "the stored scenario no longer validates");
+  cJSON *o = NULL;
+  sim_error err;
+  rc = api_channels_describe(sc, &o, &err);
+  api_scenario_free(sc);
+  if (rc) return internal_error(s, c, r, err.message);
+  return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
 /* GET /v1/runs/{id}/spectrum?channels=a,b&nseg=N: Welch PSD and coherence (api/spectrum.h) */

@@ -19,6 +19,7 @@
 #include <cjson/cJSON.h>
 
 #include "api/runner.h"
+#include "api/traj_index.h"
 #include "api/scenario.h"
 #include "api/trajectory.h"
 #include "server/log.h"
@@ -470,6 +471,7 @@ static void execute(jobs *j, run_task *rt) {
   /* cancel and shutdown reach the initial statics/relaxation and the inverse statics */
   sc->relax.cancel = (sim_cancel){.stop = ctx_stop, .user = &c};
   sc->control.inverse.statics.relax.cancel = sc->relax.cancel;
+  api_traj_index_remove(path); /* the file starts again */
   c.traj = fopen(path, "w");
   if (!c.traj) {
     char msg[2600];

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include "api/traj_index.h"
 #include "server/log.h"
 
 void server_purge(server *s) {
@@ -26,6 +27,7 @@ void server_purge(server *s) {
       char path[4200];
       snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, ids[i]);
       unlink(path);
+      api_traj_index_remove(path);
       rhttp_cache_forget(s->render, ids[i]);
     }
     if (n)

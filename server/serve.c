@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/traj_index.h"
 #include "server/analysis.h"
 #include "server/http.h"
 #include "server/log.h"
@@ -44,6 +45,7 @@ static void forget_runs(server *s, char (*ids)[STORE_ID_LEN], int n) {
     char path[4200];
     snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, ids[i]);
     unlink(path);
+    api_traj_index_remove(path);
     rhttp_cache_forget(s->render, ids[i]);
   }
 }

@@ -175,6 +175,11 @@ int traj_open(const char *path, const traj_query *q, traj_reader **out, char *ms
     traj_close(r);
     return TRAJ_ENOMEM;
   }
+  /* a window's first rows through the file's time index, not from the file's start */
+  if (api_traj_seek_time(tr, r->q.points > 0 ? r->lo_s : r->q.t0_s)) {
+    traj_close(r);
+    return TRAJ_ENOMEM;
+  }
   *out = r;
   return TRAJ_OK;
 }

@@ -245,11 +245,11 @@ static void test_short_turbulent_runs(void **state) {
     if (rc) print_error("flight %d: %s\n", f + 1, err.message);
     assert_int_equal(rc, 0);
     const double upwind = WIND_DIR_DEG[f] - 180.0;
-    const double r2d = 180.0 / SIM_PI;
-    const double psi_mean = wrap_deg(chan(sum, "aerostat.psi", "mean") * r2d - upwind);
-    const double psi_dev = fmax(fabs(wrap_deg(chan(sum, "aerostat.psi", "max") * r2d - upwind)),
-                                fabs(wrap_deg(chan(sum, "aerostat.psi", "min") * r2d - upwind)));
-    const double theta = chan(sum, "aerostat.theta", "mean") * r2d;
+    /* the summary's angle channels are in degrees (api_channel_out) */
+    const double psi_mean = wrap_deg(chan(sum, "aerostat.psi_deg", "mean") - upwind);
+    const double psi_dev = fmax(fabs(wrap_deg(chan(sum, "aerostat.psi_deg", "max") - upwind)),
+                                fabs(wrap_deg(chan(sum, "aerostat.psi_deg", "min") - upwind)));
+    const double theta = chan(sum, "aerostat.theta_deg", "mean");
     double sp = 0.0, sa = 0.0;
     for (int k = 0; k < 2; k++) {
       char pn[32], an[32];
@@ -286,7 +286,7 @@ static int rec_header(void *u, const sim_channels *ch) {
   psi_rec *r = u;
   r->i_psi = -1;
   for (int i = 0; i < ch->n; i++)
-    if (strcmp(ch->ch[i].name, "aerostat.psi") == 0) r->i_psi = i;
+    if (strcmp(ch->ch[i].name, "aerostat.psi_deg") == 0) r->i_psi = i;
   return r->i_psi < 0;
 }
 
@@ -308,7 +308,7 @@ static double psi_amplitude_deg(const psi_rec *r, double t0, double t1) {
       lo = fmin(lo, r->psi[i]);
       hi = fmax(hi, r->psi[i]);
     }
-  return 0.5 * (hi - lo) * 180.0 / SIM_PI;
+  return 0.5 * (hi - lo); /* the channel is in degrees */
 }
 
 /* Mean wind only, then a 1 m/s lateral 1-cosine gust over 6 s: the sway-yaw oscillation it

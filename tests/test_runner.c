@@ -172,10 +172,11 @@ static void test_statics_reports_attitude(void **state) {
 #define EXAMPLE_REL 2e-5 /* (-) */
 
 enum { TK_X, TK_Y, TK_Z, TK_PSI, TK_THETA, TK_PHI, TK_ALPHA, TK_BETA, TK_RX, TK_RZ, TK_T, TK_N };
-static const char *const track_names[TK_N] = {"aerostat.x",     "aerostat.y",     "aerostat.z",
-                                              "aerostat.psi",   "aerostat.theta", "aerostat.phi",
-                                              "aerostat.alpha", "aerostat.beta",  "receiver.x",
-                                              "receiver.z",     "leash.tension_b"};
+/* the angle channels are output in degrees (api_channel_out); the track keeps rad */
+static const char *const track_names[TK_N] = {
+    "aerostat.x",         "aerostat.y",       "aerostat.z",         "aerostat.psi_deg",
+    "aerostat.theta_deg", "aerostat.phi_deg", "aerostat.alpha_deg", "aerostat.beta_deg",
+    "receiver.x",         "receiver.z",       "leash.tension_b"};
 #define TRACK_MAX 1024
 
 /* The tracked channels of every sample of a run. */
@@ -202,7 +203,7 @@ static int track_sample(void *u, double t, const double *row, int n) {
   (void)n;
   assert_true(tr->n < TRACK_MAX);
   for (int k = 0; k < TK_N; k++)
-    tr->v[tr->n][k] = row[tr->ch[k]];
+    tr->v[tr->n][k] = row[tr->ch[k]] * (k >= TK_PSI && k <= TK_BETA ? SIM_DEG : 1.0);
   tr->n++;
   return 0;
 }

@@ -558,6 +558,81 @@ static void test_validate_warnings(void **state) {
   free(lar);
 }
 
+/* GET /v1/runs/{id}/channels describes every trajectory column, in order, with the
+ * summary's units; the angles are in degrees. */
+static void test_channels_and_degrees(void **state) {
+  (void)state;
+  char *text = slurp("api/examples/drao-flight1.json");
+  cJSON *sc = cJSON_Parse(text);
+  free(text);
+  cJSON *sim = cJSON_GetObjectItem(sc, "simulation");
+  cJSON_ReplaceItemInObject(sim, "duration_s", cJSON_CreateNumber(10));
+  char *body = cJSON_PrintUnformatted(sc);
+  cJSON_Delete(sc);
+  char id[64];
+  submit(body, id);
+  free(body);
+  assert_true(wait_status(id, "succeeded", 300) >= 0);
+  char path[160];
+  snprintf(path, sizeof path, "/v1/runs/%s/channels", id);
+  resp r = get(path);
+  assert_int_equal(r.code, 200);
+  cJSON *o = json(&r);
+  resp_free(&r);
+  const cJSON *list = cJSON_GetObjectItem(o, "channels");
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory?format=csv&t1=0", id);
+  r = get(path);
+  assert_int_equal(r.code, 200);
+  char *nl = strchr(r.body, '\n');
+  assert_non_null(nl);
+  *nl = 0;
+  snprintf(path, sizeof path, "/v1/runs/%s/result", id);
+  resp rr = get(path);
+  cJSON *res = json(&rr);
+  resp_free(&rr);
+  const cJSON *stats = cJSON_GetObjectItem(res, "channels");
+  int k = 0, angles = 0;
+  char *save = NULL;
+  for (char *name = strtok_r(r.body, ",", &save); name; name = strtok_r(NULL, ",", &save), k++) {
+    const cJSON *c = cJSON_GetArrayItem(list, k);
+    assert_non_null(c);
+    assert_string_equal(jstr(c, "name"), name);
+    assert_true(strlen(jstr(c, "description")) > 5);
+    const cJSON *st = cJSON_GetObjectItem(stats, name);
+    if (st) assert_string_equal(jstr(c, "unit"), jstr(st, "unit"));
+    if (strstr(name, "_deg")) {
+      assert_string_equal(jstr(c, "unit"), "deg");
+      assert_string_equal(jstr(c, "kind"), "attitude");
+      angles++;
+    }
+    assert_null(strstr(jstr(c, "unit"), "rad")); /* no channel is in rad */
+  }
+  assert_int_equal(k, cJSON_GetArraySize(list)); /* the same columns, in order */
+  assert_int_equal(angles, 5);                   /* psi theta phi alpha beta */
+  resp_free(&r);
+  /* DRAO's aerostat trims nose up by a few degrees (docs/model.md: 4-5 deg in wind) */
+  const cJSON *th = cJSON_GetObjectItem(stats, "aerostat.theta_deg");
+  double theta = cJSON_GetObjectItem(th, "mean")->valuedouble;
+  assert_true(theta > 1.0 && theta < 10.0);
+  assert_null(cJSON_GetObjectItem(stats, "aerostat.theta"));
+  /* the extremes carry the same unit */
+  const cJSON *ex = cJSON_GetObjectItem(th, "p50");
+  assert_non_null(ex);
+  assert_true(ex->valuedouble > 1.0 && ex->valuedouble < 10.0);
+  /* the attitude view still reads the angles right: it renders */
+  snprintf(path, sizeof path, "/v1/runs/%s/render/attitude.png?width=320&height=240", id);
+  r = get(path);
+  assert_true(r.code == 200 || r.code == 503); /* 503: no GL context on this machine */
+  resp_free(&r);
+  cJSON_Delete(res);
+  cJSON_Delete(o);
+  snprintf(path, sizeof path, "/v1/runs/%s/channels?x=1", id);
+  assert_bad_param("GET", path, NULL, "x");
+  r = get("/v1/runs/0123456789abcdef0123456789abcdef/channels");
+  assert_int_equal(r.code, 404);
+  resp_free(&r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_labels_at_submission_and_filters, setup, teardown),
@@ -565,6 +640,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_patch_labels_and_note, setup, teardown),
       cmocka_unit_test_setup_teardown(test_unknown_query_parameters, setup, teardown),
       cmocka_unit_test_setup_teardown(test_validate_warnings, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_channels_and_degrees, setup, teardown),
       cmocka_unit_test(test_store_adds_label_columns),
       cmocka_unit_test(test_parse_time_and_tokens),
   };
