@@ -179,7 +179,8 @@ static int submit_run(batch_mgr *m, active *a, const api_batch_plan_info *plan, 
   r.state = RUN_QUEUED;
   r.created_s = jobs_now();
   r.scenario = text;
-  int rc = jobs_submit(m->jobs, &r);
+  /* below interactive runs; the feeder bounds its own in-flight count */
+  int rc = jobs_submit_at(m->jobs, &r, POOL_PRIO_BATCH, JOBS_UNBOUNDED);
   free(text);
   if (rc == JOBS_FULL || rc == JOBS_STOPPING) return 0;
   if (rc != STORE_OK && rc != STORE_CONFLICT) return -1;

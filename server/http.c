@@ -5,7 +5,8 @@
  * req context on the access handler's first call: the route is matched at once, so
  * 404, 405, 401 and 413 (from Content-Length) are answered before any body is read.
  * Bodies are accumulated up to max_body_bytes (413 as soon as they pass it). Handlers
- * only parse, validate, touch the store and enqueue: simulation happens in jobs.c.
+ * only parse, validate, touch the store and enqueue: simulation happens in jobs.c, analyses
+ * in analysis.c, renders in render_http.c, all on the pool of server/pool.h.
  * Every reply goes through reply(), which adds CORS headers and counts the response
  * for /metrics; every error goes through problem(), which writes
  * application/problem+json (RFC 9457) with an "errors" list of {pointer|parameter,
@@ -34,10 +35,14 @@
 #include "api/scenario.h"
 #include "api/spectrum.h"
 #include "render/render.h"
+#include "server/analysis.h"
 #include "server/batch_http.h"
+#include "server/limits.h"
 #include "server/log.h"
 #include "server/gzip.h"
+#include "server/retention.h"
 #include "server/traj.h"
+#include "server/utf8.h"
 
 /* ---- routes --------------------------------------------------------------------- */
 
@@ -70,37 +75,78 @@ typedef enum {
 
 enum { M_GET = 1, M_POST = 2, M_DELETE = 4, M_HEAD = 8, M_OPTIONS = 16, M_OTHER = 32 };
 
+typedef struct req req;
+typedef enum MHD_Result (*handler_fn)(server *s, struct MHD_Connection *c, req *r);
+
+/* The handlers of the route table (defined below). */
+static enum MHD_Result h_root(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_static(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_health(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_metrics(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_openapi(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_design(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_statics(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_examples(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_example(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_get(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_cancel(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_events(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_result(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r);
+
+/* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
+ * all come from here; a new route is a row (and an enum value).
+ * path: the template matched against the URL (and the metrics label): literal text and
+ *   {id} a run id (32 lower-case hex), {name} an example name ([A-Za-z0-9._-], not first
+ *   '.'; ".json" dropped), {file} a static path (segments of [A-Za-z0-9._-], none starting
+ *   with '.'), {view} a render view name; a trailing "..." matches the prefix.
+ * alias: another path for the same route. get/post/del: the handler of each method (NULL =
+ *   405; HEAD is GET without the body, OPTIONS is answered for every route).
+ * writes: the methods that need the bearer token. */
 typedef struct route_def {
-  const char *path; /* template, the metrics label */
-  unsigned methods; /* allowed (HEAD implied by GET, OPTIONS always) */
-  unsigned writes;  /* methods that need the bearer token */
+  const char *path, *alias;
+  handler_fn get, post, del;
+  unsigned writes;
 } route_def;
 
 static const route_def routes[R_COUNT] = {
-    [R_NONE] = {"unmatched", 0, 0},
-    [R_ROOT] = {"/", M_GET, 0},
-    [R_STATIC] = {"/static/{file}", M_GET, 0},
-    [R_HEALTH] = {"/healthz", M_GET, 0},
-    [R_READY] = {"/readyz", M_GET, 0},
-    [R_METRICS] = {"/metrics", M_GET, 0},
-    [R_OPENAPI] = {"/openapi.json", M_GET, 0},
-    [R_VALIDATE] = {"/v1/validate", M_POST, 0},
-    [R_DESIGN] = {"/v1/design", M_POST, 0},
-    [R_STATICS] = {"/v1/statics", M_POST, 0},
-    [R_STABILITY] = {"/v1/stability", M_POST, 0},
-    [R_EXAMPLES] = {"/v1/examples", M_GET, 0},
-    [R_EXAMPLE] = {"/v1/examples/{name}", M_GET, 0},
-    [R_RUNS] = {"/v1/runs", M_GET | M_POST, M_POST},
-    [R_RUN] = {"/v1/runs/{id}", M_GET | M_DELETE, M_DELETE},
-    [R_CANCEL] = {"/v1/runs/{id}:cancel", M_POST, M_POST},
-    [R_EVENTS] = {"/v1/runs/{id}/events", M_GET, 0},
-    [R_RESULT] = {"/v1/runs/{id}/result", M_GET, 0},
-    [R_SCENARIO] = {"/v1/runs/{id}/scenario", M_GET, 0},
-    [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", M_GET, 0},
-    [R_TRAJ] = {"/v1/runs/{id}/trajectory", M_GET, 0},
-    [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", M_GET, 0},
-    [R_BATCH] = {"/v1/batches...", M_GET | M_POST, M_POST}, /* server/batch_http.c */
+    [R_NONE] = {"unmatched", NULL, NULL, NULL, NULL, 0},
+    [R_ROOT] = {"/", "/index.html", h_root, NULL, NULL, 0},
+    [R_STATIC] = {"/static/{file}", NULL, h_static, NULL, NULL, 0},
+    [R_HEALTH] = {"/healthz", NULL, h_health, NULL, NULL, 0},
+    [R_READY] = {"/readyz", NULL, h_ready, NULL, NULL, 0},
+    [R_METRICS] = {"/metrics", NULL, h_metrics, NULL, NULL, 0},
+    [R_OPENAPI] = {"/openapi.json", "/v1/openapi.json", h_openapi, NULL, NULL, 0},
+    [R_VALIDATE] = {"/v1/validate", NULL, NULL, h_validate, NULL, 0},
+    [R_DESIGN] = {"/v1/design", NULL, NULL, h_design, NULL, 0},
+    [R_STATICS] = {"/v1/statics", NULL, NULL, h_statics, NULL, 0},
+    [R_STABILITY] = {"/v1/stability", NULL, NULL, h_stability, NULL, 0},
+    [R_EXAMPLES] = {"/v1/examples", NULL, h_examples, NULL, NULL, 0},
+    [R_EXAMPLE] = {"/v1/examples/{name}", NULL, h_example, NULL, NULL, 0},
+    [R_RUNS] = {"/v1/runs", NULL, h_list, h_submit, NULL, M_POST},
+    [R_RUN] = {"/v1/runs/{id}", NULL, h_get, NULL, h_cancel, M_DELETE},
+    [R_CANCEL] = {"/v1/runs/{id}:cancel", NULL, NULL, h_cancel, NULL, M_POST},
+    [R_EVENTS] = {"/v1/runs/{id}/events", NULL, h_events, NULL, NULL, 0},
+    [R_RESULT] = {"/v1/runs/{id}/result", NULL, h_result, NULL, NULL, 0},
+    [R_SCENARIO] = {"/v1/runs/{id}/scenario", NULL, h_scenario, NULL, NULL, 0},
+    [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", NULL, h_spectrum, NULL, NULL, 0},
+    [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0},
+    [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0},
+    [R_BATCH] = {"/v1/batches...", NULL, h_batch, h_batch, NULL, M_POST}, /* server/batch_http.c */
 };
+
+static unsigned route_methods(const route_def *rd) {
+  return (rd->get ? M_GET : 0u) | (rd->post ? M_POST : 0u) | (rd->del ? M_DELETE : 0u);
+}
 
 static unsigned method_bit(const char *m) {
   if (strcmp(m, "GET") == 0) return M_GET;
@@ -135,98 +181,117 @@ static int is_run_id(const char *s, size_t n) {
   return 1;
 }
 
-/* Matches url; fills param (run id or example name) and *view (render route: the view's
- * index, -1 when the name is unknown). */
+/* Checks a matched {kind} value; copies it to param (or finds the view). */
+static int param_ok(const char *kind, size_t kl, const char *v, size_t n, char *param, size_t plen,
+                    int *view) {
+  if (n == 0 || n >= plen) return 0;
+  if (kl == 2 && strncmp(kind, "id", 2) == 0) {
+    if (!is_run_id(v, n)) return 0;
+  } else if (kl == 4 && strncmp(kind, "name", 4) == 0) {
+    if (v[0] == '.') return 0;
+    for (size_t i = 0; i < n; i++)
+      if (!isalnum((unsigned char)v[i]) && !strchr("-_.", v[i])) return 0;
+  } else if (kl == 4 && strncmp(kind, "file", 4) == 0) {
+    if (v[n - 1] == '/') return 0;
+    for (size_t i = 0; i < n; i++) {
+      int first = i == 0 || v[i - 1] == '/';
+      if (first && (v[i] == '.' || v[i] == '/')) return 0;
+      if (!isalnum((unsigned char)v[i]) && !strchr("._-/", v[i])) return 0;
+    }
+  } else if (kl == 4 && strncmp(kind, "view", 4) == 0) {
+    if (n > 36) return 0;
+    char name[48];
+    snprintf(name, sizeof name, "%.*s", (int)n, v);
+    *view = render_view_find(name); /* -1: the route, with an unknown view (404 there) */
+    return 1;
+  } else {
+    return 0;
+  }
+  memcpy(param, v, n);
+  param[n] = 0;
+  if (kl == 4 && strncmp(kind, "name", 4) == 0 && n > 5 && strcmp(param + n - 5, ".json") == 0)
+    param[n - 5] = 0;
+  return 1;
+}
+
+/* 1 if url matches the template tpl (see the route table). A {kind} ends at the first
+ * occurrence of the next literal character when another {kind} follows, else where the
+ * rest of the template matches the end of the URL. */
+static int match_template(const char *tpl, const char *url, char *param, size_t plen, int *view) {
+  while (*tpl) {
+    if (strcmp(tpl, "...") == 0) return 1;
+    if (*tpl != '{') {
+      if (*tpl++ != *url++) return 0;
+      continue;
+    }
+    const char *close = strchr(tpl, '}');
+    const char *kind = tpl + 1, *rest = close + 1;
+    size_t kl = (size_t)(close - kind), n;
+    if (strchr(rest, '{')) {
+      const char *e = strchr(url, *rest);
+      if (!e) return 0;
+      n = (size_t)(e - url);
+    } else {
+      size_t ul = strlen(url), rl = strlen(rest);
+      if (ul < rl || strcmp(url + ul - rl, rest) != 0) return 0;
+      n = ul - rl;
+    }
+    if (!param_ok(kind, kl, url, n, param, plen, view)) return 0;
+    url += n;
+    tpl = rest;
+  }
+  return *url == 0;
+}
+
+/* The route of url, with param (run id, example name, static path) and *view (render
+ * route: the view's index, -1 when the name is unknown) filled. */
 static route_kind match(const char *url, char *param, size_t plen, int *view) {
+  for (int k = R_NONE + 1; k < R_COUNT; k++) {
+    param[0] = 0;
+    *view = -1;
+    if (match_template(routes[k].path, url, param, plen, view) ||
+        (routes[k].alias && match_template(routes[k].alias, url, param, plen, view)))
+      return (route_kind)k;
+  }
   param[0] = 0;
   *view = -1;
-  if (strcmp(url, "/") == 0 || strcmp(url, "/index.html") == 0) return R_ROOT;
-  if (strncmp(url, "/static/", 8) == 0) {
-    /* the dashboard's files: names of [A-Za-z0-9._-] in sub-folders, no dot first */
-    const char *n = url + 8;
-    size_t len = strlen(n);
-    if (len == 0 || len >= plen || n[len - 1] == '/') return R_NONE;
-    for (size_t i = 0; i < len; i++) {
-      int first = i == 0 || n[i - 1] == '/';
-      if (first && (n[i] == '.' || n[i] == '/')) return R_NONE;
-      if (!isalnum((unsigned char)n[i]) && !strchr("._-/", n[i])) return R_NONE;
-    }
-    memcpy(param, n, len + 1);
-    return R_STATIC;
-  }
-  if (strcmp(url, "/healthz") == 0) return R_HEALTH;
-  if (strcmp(url, "/readyz") == 0) return R_READY;
-  if (strcmp(url, "/metrics") == 0) return R_METRICS;
-  if (strcmp(url, "/openapi.json") == 0 || strcmp(url, "/v1/openapi.json") == 0) return R_OPENAPI;
-  if (strcmp(url, "/v1/validate") == 0) return R_VALIDATE;
-  if (strcmp(url, "/v1/design") == 0) return R_DESIGN;
-  if (strcmp(url, "/v1/statics") == 0) return R_STATICS;
-  if (strcmp(url, "/v1/stability") == 0) return R_STABILITY;
-  if (strcmp(url, "/v1/examples") == 0) return R_EXAMPLES;
-  if (strncmp(url, "/v1/examples/", 13) == 0) {
-    const char *n = url + 13;
-    size_t len = strlen(n);
-    if (len == 0 || len >= plen || n[0] == '.') return R_NONE;
-    for (size_t i = 0; i < len; i++)
-      if (!isalnum((unsigned char)n[i]) && n[i] != '-' && n[i] != '_' && n[i] != '.') return R_NONE;
-    memcpy(param, n, len + 1);
-    if (len > 5 && strcmp(param + len - 5, ".json") == 0) param[len - 5] = 0;
-    return R_EXAMPLE;
-  }
-  if (bhttp_match(url)) return R_BATCH;
-  if (strcmp(url, "/v1/runs") == 0) return R_RUNS;
-  if (strncmp(url, "/v1/runs/", 9) == 0) {
-    const char *id = url + 9;
-    size_t n = strcspn(id, "/:");
-    if (!is_run_id(id, n) || n >= plen) return R_NONE;
-    memcpy(param, id, n);
-    param[n] = 0;
-    const char *rest = id + n;
-    if (*rest == 0) return R_RUN;
-    if (strcmp(rest, ":cancel") == 0) return R_CANCEL;
-    if (strcmp(rest, "/events") == 0) return R_EVENTS;
-    if (strcmp(rest, "/result") == 0) return R_RESULT;
-    if (strcmp(rest, "/scenario") == 0) return R_SCENARIO;
-    if (strcmp(rest, "/spectrum") == 0) return R_SPECTRUM;
-    if (strcmp(rest, "/trajectory") == 0) return R_TRAJ;
-    if (strncmp(rest, "/render/", 8) == 0) {
-      const char *v = rest + 8;
-      size_t vl = strlen(v);
-      if (vl <= 4 || vl > 40 || strcmp(v + vl - 4, ".png") != 0) return R_NONE;
-      char name[48];
-      snprintf(name, sizeof name, "%.*s", (int)(vl - 4), v);
-      *view = render_view_find(name);
-      return R_RENDER;
-    }
-  }
   return R_NONE;
 }
 
 /* ---- request context ------------------------------------------------------------ */
 
-typedef struct req {
+struct req {
   route_kind route;
   unsigned method;
   char param[128];
-  int view;       /* render route: render_view, -1 = unknown */
-  rhttp_job *job; /* render route: the job while (and after) a render thread has it */
+  int view;           /* render route: render_view, -1 = unknown */
+  rhttp_job *job;     /* render route: the job while (and after) a render thread has it */
+  analysis_job *ajob; /* analysis routes: the job while (and after) the pool has it */
   const char *url;
   char *body;
   size_t len, cap;
-  int answered;   /* a response has been queued */
-  int too_large;  /* a chunked body passed the limit: the rest is discarded, then 413 */
-  int prechecked; /* route, method, auth and size checks done */
-  int gzip;       /* the client accepts gzip (Accept-Encoding) */
-} req;
+  int answered;     /* a response has been queued */
+  int too_large;    /* a chunked body passed the limit: what follows is dropped */
+  size_t discarded; /* bytes dropped since (the connection is closed past DISCARD_MAX_BYTES) */
+  int prechecked;   /* route, method, auth and size checks done */
+  int gzip;         /* the client accepts gzip (Accept-Encoding) */
+};
+
+static void *socket_ctx(struct MHD_Connection *c) {
+  const union MHD_ConnectionInfo *ci =
+      MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+  return ci ? ci->socket_context : NULL;
+}
 
 static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
                       enum MHD_RequestTerminationCode toe) {
-  (void)cls;
-  (void)c;
+  server *s = cls;
   (void)toe;
+  guard_set_phase(s->guard, socket_ctx(c), GUARD_HEADERS); /* the next request's headers */
   req *r = *con_cls;
   if (!r) return;
   rhttp_job_free(r->job);
+  analysis_job_free(r->ajob);
   free(r->body);
   free(r);
   *con_cls = NULL;
@@ -339,14 +404,21 @@ static enum MHD_Result problem(server *s, struct MHD_Connection *c, req *r, unsi
   cJSON_AddStringToObject(o, "type", type);
   cJSON_AddStringToObject(o, "title", title);
   cJSON_AddNumberToObject(o, "status", code);
-  if (detail) cJSON_AddStringToObject(o, "detail", detail);
+  if (detail) {
+    char d[1024];
+    utf8_copy(d, sizeof d, detail);
+    cJSON_AddStringToObject(o, "detail", d);
+  }
   if (r->url) cJSON_AddStringToObject(o, "instance", r->url);
   if (errs) {
     cJSON *a = cJSON_AddArrayToObject(o, "errors");
     for (int i = 0; i < errs->n; i++) {
       cJSON *e = cJSON_CreateObject();
-      cJSON_AddStringToObject(e, key ? key : "pointer", errs->items[i].pointer);
-      cJSON_AddStringToObject(e, "message", errs->items[i].message);
+      char pointer[sizeof errs->items[i].pointer], message[sizeof errs->items[i].message];
+      utf8_copy(pointer, sizeof pointer, errs->items[i].pointer); /* never half a char */
+      utf8_copy(message, sizeof message, errs->items[i].message);
+      cJSON_AddStringToObject(e, key ? key : "pointer", pointer);
+      cJSON_AddStringToObject(e, "message", message);
       cJSON_AddItemToArray(a, e);
     }
     if (errs->truncated) cJSON_AddTrueToObject(o, "errors_truncated");
@@ -525,13 +597,7 @@ static api_scenario *parse_scenario(server *s, req *r, api_errors *errs) {
     if (errs->n == 0) api_errors_add(errs, "", "the scenario is not valid");
     return NULL;
   }
-  if (s->cfg.max_nodes > 0 && sc->total_nodes > s->cfg.max_nodes)
-    api_errors_add(errs, "", "the model has %ld nodes; this server accepts at most %ld",
-                   sc->total_nodes, s->cfg.max_nodes);
-  if (s->cfg.max_steps > 0 && sc->total_steps > s->cfg.max_steps)
-    api_errors_add(errs, "", "the run takes %.0f steps; this server accepts at most %.0f",
-                   sc->total_steps, s->cfg.max_steps);
-  if (errs->n) {
+  if (server_limits_check(&s->limits, sc, errs)) {
     api_scenario_free(sc);
     return NULL;
   }
@@ -551,101 +617,36 @@ static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r) {
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
-/* POST /v1/design and /v1/statics: fast closed-form and marching computations
- * (api/design.h, well under a second), answered synchronously on the HTTP thread. */
-static enum MHD_Result h_sync(server *s, struct MHD_Connection *c, req *r,
-                              int (*fn)(const char *, size_t, cJSON **, api_errors *)) {
-  api_errors *errs = calloc(1, sizeof *errs);
-  if (!errs) return internal_error(s, c, r, "out of memory");
-  cJSON *out = NULL;
-  enum MHD_Result rc;
-  if (fn(r->body ? r->body : "", r->len, &out, errs) != 0) {
-    if (errs->n == 0) api_errors_add(errs, "", "the request is not valid");
-    char detail[96];
-    snprintf(detail, sizeof detail, "the request has %d error%s%s", errs->n,
-             errs->n == 1 ? "" : "s", errs->truncated ? " (list truncated)" : "");
-    rc = problem(s, c, r, MHD_HTTP_BAD_REQUEST, "validation", "Invalid request", detail, errs,
-                 "pointer", NULL);
-  } else {
-    rc = reply_json(s, c, r, MHD_HTTP_OK, out);
-  }
-  free(errs);
-  return rc;
+/* POST /v1/design, /v1/statics, /v1/stability: on the pool's analysis lane (server/analysis.h),
+ * never on this thread. The connection is suspended until the job is done. */
+static void analysis_resume(void *arg) {
+  MHD_resume_connection(arg);
 }
 
-/* Largest network solved synchronously: dense Newton costs O((3 n_free)^3); 500 free
- * nodes (1500 unknowns) take about half a second here. Larger ones: submit a run. */
-#define SYNC_STATICS_MAX_FREE 500
-/* The stability analysis adds a dense eigenproblem of 6 n_free (+ 6 per body) states, O(n^3):
- * 200 free nodes (1200 states, an 11.5 MB Jacobian). */
-#define SYNC_STABILITY_MAX_FREE 200
-
-/* The scenario of a synchronous network analysis (statics, stability), or NULL with the
- * problem (validation, too large) already answered in *out. */
-static api_scenario *sync_scenario(server *s, struct MHD_Connection *c, req *r, long max_free,
-                                   const char *what, enum MHD_Result *out) {
-  api_errors errs;
-  api_scenario *sc = parse_scenario(s, r, &errs);
-  if (!sc) {
-    *out = validation_problem(s, c, r, &errs);
-    return NULL;
-  }
-  long n_free = 0;
-  for (int i = 0; i < sc->system.n_points; i++)
-    n_free += sc->system.points[i].kind == SIM_POINT_FREE;
-  for (int i = 0; i < sc->system.n_lines; i++)
-    n_free += sc->system.lines[i].n_elements - 1;
-  if (n_free > max_free) {
-    api_scenario_free(sc);
-    api_errors e = {0};
-    api_errors_add(&e, "/lines",
-                   "the network has %ld free nodes; synchronous %s take at "
-                   "most %ld (submit a run: it starts from the static equilibrium)",
-                   n_free, what, max_free);
-    *out = problem(s, c, r, MHD_HTTP_UNPROCESSABLE_CONTENT, "too-large", "Too large to solve now",
-                   NULL, &e, "pointer", NULL);
-    return NULL;
-  }
-  return sc;
+static enum MHD_Result analysis_reply(server *s, struct MHD_Connection *c, req *r) {
+  const analysis_job *j = r->ajob;
+  if (j->status == MHD_HTTP_OK)
+    return reply_text(s, c, r, MHD_HTTP_OK, "application/json", j->json, strlen(j->json));
+  char ra[16];
+  snprintf(ra, sizeof ra, "%d", j->retry_after_s);
+  const char *hdrs[] = {j->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
+  return problem(s, c, r, (unsigned)j->status, j->slug, j->title, j->detail[0] ? j->detail : NULL,
+                 j->errs && j->errs->n ? j->errs : NULL, "pointer", hdrs);
 }
 
-/* A synchronous analysis of the scenario in the body (at most max_free free nodes): fn's
- * JSON, 400 for an invalid scenario, 422 when it has no static equilibrium. */
-static enum MHD_Result scenario_analysis(server *s, struct MHD_Connection *c, req *r, long max_free,
-                                         const char *what,
-                                         int (*fn)(const api_scenario *, cJSON **, sim_error *)) {
-  enum MHD_Result bad = MHD_NO;
-  api_scenario *sc = sync_scenario(s, c, r, max_free, what, &bad);
-  if (!sc) return bad;
-  cJSON *out = NULL;
-  sim_error err = {0};
-  int rc = fn(sc, &out, &err);
-  api_scenario_free(sc);
-  if (rc == SIM_ENOMEM) return internal_error(s, c, r, "out of memory");
-  if (rc) {
-    char detail[512];
-    snprintf(detail, sizeof detail, "%s: %s", err.where, err.message);
-    return problem(s, c, r, MHD_HTTP_UNPROCESSABLE_CONTENT, "no-equilibrium",
-                   "No static equilibrium", detail, NULL, NULL, NULL);
-  }
-  return reply_json(s, c, r, MHD_HTTP_OK, out);
-}
-
-/* POST /v1/statics: a "kind": "statics" request is the single-tether analysis; a
- * scenario (points, lines) gets the network statics (Newton; inverse statics first
- * when it has a control target), as `aerotether statics` does. */
-static enum MHD_Result h_statics(server *s, struct MHD_Connection *c, req *r) {
-  cJSON *root = cJSON_ParseWithLength(r->body ? r->body : "", r->len);
-  int single = root && cJSON_IsObject(root) && cJSON_GetObjectItemCaseSensitive(root, "kind");
-  cJSON_Delete(root);
-  if (single) return h_sync(s, c, r, api_statics_json);
-  return scenario_analysis(s, c, r, SYNC_STATICS_MAX_FREE, "statics", api_statics_network);
-}
-
-/* POST /v1/stability: the network statics, then the modes of the linearised dynamics
- * there (api/stability.h), as `aerotether stability` does. */
-static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r) {
-  return scenario_analysis(s, c, r, SYNC_STABILITY_MAX_FREE, "stability analyses", api_stability);
+static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, analysis_kind kind) {
+  if (r->ajob) return analysis_reply(s, c, r); /* resumed: the pool thread is done */
+  const union MHD_ConnectionInfo *ci =
+      MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+  r->ajob = analysis_job_new(kind, r->body ? r->body : "", r->len, &s->limits,
+                             s->cfg.analysis_timeout_s, ci ? ci->connect_fd : -1);
+  if (!r->ajob) return internal_error(s, c, r, "out of memory");
+  r->ajob->done = analysis_resume;
+  r->ajob->done_arg = c;
+  /* Suspend first: the pool thread may finish (and resume) before we return. */
+  MHD_suspend_connection(c);
+  analysis_submit(s->pool, r->ajob);
+  return MHD_YES;
 }
 
 static enum MHD_Result reply_run(server *s, struct MHD_Connection *c, req *r, unsigned code,
@@ -671,6 +672,43 @@ static enum MHD_Result idem_replay(server *s, struct MHD_Connection *c, req *r, 
   return out;
 }
 
+/* 503 storage: the data directory cannot take writes (jobs_storage_fault). */
+static enum MHD_Result storage_problem(server *s, struct MHD_Connection *c, req *r) {
+  char why[320], detail[400];
+  jobs_storage_fault(s->jobs, why, sizeof why);
+  snprintf(detail, sizeof detail, "the server cannot store runs now: %s", why);
+  const char *hdrs[] = {"Retry-After", "30", NULL};
+  return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "storage", "Storage unavailable", detail,
+                 NULL, NULL, hdrs);
+}
+
+/* 429 queue-full, with Retry-After from the run lane's measured drain rate. */
+static enum MHD_Result queue_full(server *s, struct MHD_Connection *c, req *r) {
+  char ra[16], detail[160];
+  snprintf(ra, sizeof ra, "%d", jobs_retry_after_s(s->jobs));
+  snprintf(detail, sizeof detail,
+           "%d runs are waiting (the limit); a slot frees about every %s s (measured)",
+           jobs_capacity(s->jobs), ra);
+  const char *hdrs[] = {"Retry-After", ra, NULL};
+  return problem(s, c, r, MHD_HTTP_TOO_MANY_REQUESTS, "queue-full", "Queue full", detail, NULL,
+                 NULL, hdrs);
+}
+
+/* A submission meets a full queue: refuse it before its body is read or parsed, unless it
+ * replays a known Idempotency-Key (that one answers its run). */
+static int refuse_early(server *s, struct MHD_Connection *c) {
+  if (!jobs_full(s->jobs, POOL_PRIO_NORMAL)) return 0;
+  const char *key = header(c, "Idempotency-Key");
+  if (key && *key && strlen(key) < sizeof((store_run *)0)->idem_key) {
+    store_run old;
+    if (store_find_idem(s->st, key, &old) == STORE_OK) {
+      store_run_clear(&old);
+      return 0;
+    }
+  }
+  return 1;
+}
+
 static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   const char *key = header(c, "Idempotency-Key");
   if (key && (strlen(key) == 0 || strlen(key) >= sizeof((store_run *)0)->idem_key)) {
@@ -682,10 +720,23 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   api_errors errs;
   api_scenario *sc = parse_scenario(s, r, &errs);
   if (!sc) return validation_problem(s, c, r, &errs);
+  double rows, per_row, used;
+  server_output_size(sc, &rows, &per_row);
+  double need = rows * per_row * SERVER_BYTES_PER_VALUE;
+  if (server_quota_room(s, need, &used) != 0) {
+    api_scenario_free(sc);
+    api_errors e = {0};
+    api_errors_add(&e, "/simulation/output_dt_s",
+                   "this run needs about %.1f MB; the data directory holds %.1f MB of its %.1f "
+                   "MB quota (--data-quota-mb): raise output_dt_s, or delete finished runs",
+                   need / 1048576.0, used / 1048576.0, s->cfg.data_quota_mb);
+    return problem(s, c, r, MHD_HTTP_INSUFFICIENT_STORAGE, "quota", "Data quota reached",
+                   "the run would not fit in this server's data quota", &e, "pointer", NULL);
+  }
   store_run run;
   memset(&run, 0, sizeof run);
   http_hash(r->body, r->len, run.hash);
-  snprintf(run.name, sizeof run.name, "%s", sc->name);
+  utf8_copy(run.name, sizeof run.name, sc->name); /* cut on a character boundary */
   api_scenario_free(sc);
   if (key) {
     snprintf(run.idem_key, sizeof run.idem_key, "%s", key);
@@ -700,16 +751,9 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   run.created_s = jobs_now();
   run.scenario = r->body;
   int rc = jobs_submit(s->jobs, &run);
-  if (rc == JOBS_FULL) {
-    char ra[16], detail[128];
-    snprintf(ra, sizeof ra, "%d", jobs_retry_after_s(s->jobs));
-    snprintf(detail, sizeof detail, "%d runs are waiting (the limit); retry in %s s",
-             jobs_capacity(s->jobs), ra);
-    const char *hdrs[] = {"Retry-After", ra, NULL};
-    return problem(s, c, r, MHD_HTTP_TOO_MANY_REQUESTS, "queue-full", "Queue full", detail, NULL,
-                   NULL, hdrs);
-  }
+  if (rc == JOBS_FULL) return queue_full(s, c, r);
   if (rc == STORE_CONFLICT && key) return idem_replay(s, c, r, key, run.hash);
+  if (rc == JOBS_STORAGE) return storage_problem(s, c, r);
   if (rc == JOBS_STOPPING) {
     const char *hdrs[] = {"Retry-After", "5", NULL};
     return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "shutting-down", "Shutting down",
@@ -1205,6 +1249,24 @@ static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r) {
     return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "not-ready", "Not ready",
                    s->stopping ? "the server is stopping" : "the store does not answer", NULL, NULL,
                    NULL);
+  char why[320];
+  if (jobs_storage_fault(s->jobs, why, sizeof why)) {
+    char detail[400];
+    snprintf(detail, sizeof detail, "storage: %s", why);
+    return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "not-ready", "Not ready", detail, NULL,
+                   NULL, NULL);
+  }
+  if (jobs_full(s->jobs, POOL_PRIO_NORMAL)) {
+    char detail[96];
+    snprintf(detail, sizeof detail, "the run queue is full (%d waiting): submissions get 429",
+             jobs_capacity(s->jobs));
+    const char *hdrs[] = {"Retry-After", NULL, NULL};
+    char ra[16];
+    snprintf(ra, sizeof ra, "%d", jobs_retry_after_s(s->jobs));
+    hdrs[1] = ra;
+    return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "not-ready", "Not ready", detail, NULL,
+                   NULL, hdrs);
+  }
   cJSON *o = cJSON_CreateObject();
   cJSON_AddStringToObject(o, "status", "ready");
   cJSON_AddNumberToObject(o, "queue_depth", jobs_depth(s->jobs));
@@ -1228,12 +1290,54 @@ static enum MHD_Result h_metrics(server *s, struct MHD_Connection *c, req *r) {
   g.render_threads = rs.threads_ready;
   g.render_queue_depth = rs.queue_depth;
   g.render_cache_bytes = (double)rs.cache_bytes;
+  guard_stats gs;
+  guard_get_stats(s->guard, &gs);
+  g.http_connections = gs.open;
+  for (int i = 0; i < 3; i++)
+    g.http_dropped[i] = gs.dropped[i];
   size_t len = 0;
   char *t = metrics_render(s->m, &g, &len);
   if (!t) return internal_error(s, c, r, "out of memory");
   enum MHD_Result rc = reply_text(s, c, r, MHD_HTTP_OK, "text/plain; version=0.0.4", t, len);
   free(t);
   return rc;
+}
+
+static enum MHD_Result h_root(server *s, struct MHD_Connection *c, req *r) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/index.html", s->static_dir);
+  return reply_file(s, c, r, path, "text/html; charset=utf-8");
+}
+
+static enum MHD_Result h_static(server *s, struct MHD_Connection *c, req *r) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/%s", s->static_dir, r->param);
+  return reply_file(s, c, r, path, static_type(r->param));
+}
+
+static enum MHD_Result h_health(server *s, struct MHD_Connection *c, req *r) {
+  char ok[160];
+  int n = snprintf(ok, sizeof ok, "{\"status\":\"ok\",\"version\":\"%s\"}", api_version());
+  return reply_text(s, c, r, MHD_HTTP_OK, "application/json", ok, (size_t)n);
+}
+
+static enum MHD_Result h_openapi(server *s, struct MHD_Connection *c, req *r) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/openapi.json", s->api_dir);
+  return reply_file(s, c, r, path, "application/json");
+}
+
+/* The synchronous analyses run on the pool's analysis lane (server/analysis.h). */
+static enum MHD_Result h_design(server *s, struct MHD_Connection *c, req *r) {
+  return h_analysis(s, c, r, ANALYSIS_DESIGN);
+}
+
+static enum MHD_Result h_statics(server *s, struct MHD_Connection *c, req *r) {
+  return h_analysis(s, c, r, ANALYSIS_STATICS);
+}
+
+static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r) {
+  return h_analysis(s, c, r, ANALYSIS_STABILITY);
 }
 
 /* /v1/batches...: server/batch_http.c answers; errors go through problem() here. */
@@ -1247,62 +1351,11 @@ static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r) {
   return rc;
 }
 
+/* The handler of the request's method (precheck has answered 404 and 405). */
 static enum MHD_Result dispatch(server *s, struct MHD_Connection *c, req *r) {
-  char path[4200];
-  switch (r->route) {
-  case R_ROOT:
-    snprintf(path, sizeof path, "%s/index.html", s->static_dir);
-    return reply_file(s, c, r, path, "text/html; charset=utf-8");
-  case R_STATIC:
-    snprintf(path, sizeof path, "%s/%s", s->static_dir, r->param);
-    return reply_file(s, c, r, path, static_type(r->param));
-  case R_HEALTH: {
-    char ok[160];
-    int n = snprintf(ok, sizeof ok, "{\"status\":\"ok\",\"version\":\"%s\"}", api_version());
-    return reply_text(s, c, r, MHD_HTTP_OK, "application/json", ok, (size_t)n);
-  }
-  case R_READY:
-    return h_ready(s, c, r);
-  case R_METRICS:
-    return h_metrics(s, c, r);
-  case R_OPENAPI:
-    snprintf(path, sizeof path, "%s/openapi.json", s->api_dir);
-    return reply_file(s, c, r, path, "application/json");
-  case R_VALIDATE:
-    return h_validate(s, c, r);
-  case R_DESIGN:
-    return h_sync(s, c, r, api_design_json);
-  case R_STATICS:
-    return h_statics(s, c, r);
-  case R_STABILITY:
-    return h_stability(s, c, r);
-  case R_EXAMPLES:
-    return h_examples(s, c, r);
-  case R_EXAMPLE:
-    return h_example(s, c, r);
-  case R_RUNS:
-    return r->method == M_POST ? h_submit(s, c, r) : h_list(s, c, r);
-  case R_RUN:
-    return r->method == M_DELETE ? h_cancel(s, c, r) : h_get(s, c, r);
-  case R_CANCEL:
-    return h_cancel(s, c, r);
-  case R_EVENTS:
-    return h_events(s, c, r);
-  case R_RESULT:
-    return h_result(s, c, r);
-  case R_SCENARIO:
-    return h_scenario(s, c, r);
-  case R_SPECTRUM:
-    return h_spectrum(s, c, r);
-  case R_TRAJ:
-    return h_trajectory(s, c, r);
-  case R_RENDER:
-    return h_render(s, c, r);
-  case R_BATCH:
-    return h_batch(s, c, r);
-  default:
-    return not_found(s, c, r, "no such route");
-  }
+  const route_def *rd = &routes[r->route];
+  handler_fn h = r->method == M_POST ? rd->post : r->method == M_DELETE ? rd->del : rd->get;
+  return h ? h(s, c, r) : not_found(s, c, r, "no such route");
 }
 
 static void allow_header(unsigned methods, char *buf, size_t len) {
@@ -1313,6 +1366,92 @@ static void allow_header(unsigned methods, char *buf, size_t len) {
   for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
     if (m & order[i])
       n += (size_t)snprintf(buf + n, len - n, "%s%s", n ? ", " : "", method_label(order[i]));
+}
+
+/* 1 if the address text is in 127.0.0.0/8. */
+static int is_loopback_ipv4(const char *a) {
+  struct in_addr in;
+  return inet_pton(AF_INET, a, &in) == 1 && (ntohl(in.s_addr) >> 24) == 127;
+}
+
+/* Host names that reach this server without DNS: loopback names and IP literals. A
+ * rebinding attack needs a name the attacker controls, so these are always safe. */
+static int host_needs_no_dns(const char *h, size_t n) {
+  char b[256];
+  if (n >= sizeof b) return 0;
+  memcpy(b, h, n);
+  b[n] = 0;
+  struct in_addr in;
+  struct in6_addr in6;
+  if (strcasecmp(b, "localhost") == 0 || inet_pton(AF_INET, b, &in) == 1) return 1;
+  if (n > 2 && b[0] == '[' && b[n - 1] == ']') {
+    b[n - 1] = 0;
+    return inet_pton(AF_INET6, b + 1, &in6) == 1;
+  }
+  return 0;
+}
+
+/* 1 if item (host or host:port) is in the comma-separated list (an entry without a port
+ * matches any port). */
+static int in_list(const char *list, const char *item, size_t host_len) {
+  size_t n = strlen(item);
+  for (const char *p = list; p && *p;) {
+    while (*p == ' ' || *p == ',')
+      p++;
+    size_t k = strcspn(p, ",");
+    size_t e = k;
+    while (e && p[e - 1] == ' ')
+      e--;
+    if (e && ((e == n && strncasecmp(p, item, n) == 0) ||
+              (e == host_len && strncasecmp(p, item, host_len) == 0)))
+      return 1;
+    p += k;
+  }
+  return 0;
+}
+
+/* DNS rebinding: a page of evil.example, re-resolved to this server, sends
+ * "Host: evil.example". Served: names that need no DNS, the --allowed-hosts names, and on
+ * a non-loopback bind without --allowed-hosts any name (the token guards the writes). */
+static int host_ok(server *s, struct MHD_Connection *c) {
+  const char *h = header(c, "Host");
+  if (!h) return 1; /* HTTP/1.0 without Host: not a browser */
+  size_t hl = h[0] == '[' ? strcspn(h, "]") + (h[strcspn(h, "]")] == ']') : strcspn(h, ":");
+  if (host_needs_no_dns(h, hl)) return 1;
+  if (s->allowed_hosts && *s->allowed_hosts) return in_list(s->allowed_hosts, h, hl);
+  return !is_loopback_ipv4(s->bind);
+}
+
+/* CSRF: a browser tells where a request comes from in Origin. Writes are accepted from no
+ * Origin (curl, scripts), the same origin as Host, or a --cors origin. */
+static int origin_ok(server *s, struct MHD_Connection *c) {
+  const char *o = header(c, "Origin");
+  if (!o) return 1;
+  const char *h = header(c, "Host");
+  const char *rest = strncmp(o, "http://", 7) == 0    ? o + 7
+                     : strncmp(o, "https://", 8) == 0 ? o + 8
+                                                      : NULL;
+  if (h && rest && strcasecmp(rest, h) == 0) return 1;
+  if (s->cors_origins &&
+      (strcmp(s->cors_origins, "*") == 0 || in_list(s->cors_origins, o, strlen(o))))
+    return 1;
+  return 0;
+}
+
+/* A body must say it is JSON: text/plain, form and multipart bodies are what a
+ * cross-site form or a "simple" fetch can send without a CORS preflight. */
+static int has_body(struct MHD_Connection *c) {
+  const char *cl = header(c, "Content-Length");
+  return header(c, "Transfer-Encoding") || (cl && strtoull(cl, NULL, 10) > 0);
+}
+
+static int json_content_type(struct MHD_Connection *c) {
+  const char *t = header(c, "Content-Type");
+  if (!t) return 0;
+  while (*t == ' ')
+    t++;
+  size_t n = strcspn(t, "; ");
+  return n == 16 && strncasecmp(t, "application/json", 16) == 0;
 }
 
 static int authorized(server *s, struct MHD_Connection *c) {
@@ -1327,16 +1466,58 @@ static int authorized(server *s, struct MHD_Connection *c) {
   return diff == 0;
 }
 
+/* The body limit of the request's route: the synchronous routes parse, validate and answer
+ * at once, so they get the smaller --max-sync-body. */
+static size_t body_limit(const server *s, const req *r) {
+  int sync = r->route == R_VALIDATE || r->route == R_DESIGN || r->route == R_STATICS ||
+             r->route == R_STABILITY;
+  size_t lim = s->cfg.max_body_bytes;
+  if (sync && s->cfg.max_sync_body_bytes && s->cfg.max_sync_body_bytes < lim)
+    lim = s->cfg.max_sync_body_bytes;
+  return lim;
+}
+#define DISCARD_MAX_BYTES ((size_t)1 << 20)
+
+/* Request line and header limits, checked here so that the answer is problem+json:
+ * libmicrohttpd answers HTML itself (414, 431) only past its per-connection buffer
+ * (MHD_MEMORY_LIMIT, four times these). */
+#define MAX_TARGET_BYTES 8192
+#define MAX_HEADER_BYTES 16384
+#define MHD_MEMORY_LIMIT ((size_t)64 * 1024)
+
+static enum MHD_Result add_len(void *cls, enum MHD_ValueKind kind, const char *key,
+                               const char *value) {
+  (void)kind;
+  *(size_t *)cls += strlen(key) + (value ? strlen(value) : 0) + 4;
+  return MHD_YES;
+}
+
 /* The first call of a request: route, method, auth and size checks. Returns 1 if it
  * answered. */
 static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result *res) {
   const route_def *rd = &routes[r->route];
   char allow[96];
+  size_t target = strlen(r->url), head = 0;
+  MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_len, &target);
+  MHD_get_connection_values(c, MHD_HEADER_KIND, add_len, &head);
+  if (target > MAX_TARGET_BYTES || head > MAX_HEADER_BYTES) {
+    char detail[128];
+    int uri = target > MAX_TARGET_BYTES;
+    snprintf(detail, sizeof detail, "the %s is about %zu bytes; the limit is %d",
+             uri ? "request target" : "header section", uri ? target : head,
+             uri ? MAX_TARGET_BYTES : MAX_HEADER_BYTES);
+    r->url = NULL; /* not echoed as "instance" */
+    *res = problem(s, c, r, uri ? MHD_HTTP_URI_TOO_LONG : MHD_HTTP_REQUEST_HEADER_FIELDS_TOO_LARGE,
+                   uri ? "uri-too-long" : "headers-too-large",
+                   uri ? "Request target too long" : "Header section too large", detail, NULL, NULL,
+                   NULL);
+    return 1;
+  }
   if (r->route == R_NONE) {
     *res = not_found(s, c, r, "no such route");
     return 1;
   }
-  allow_header(rd->methods, allow, sizeof allow);
+  allow_header(route_methods(rd), allow, sizeof allow);
   if (r->method == M_OPTIONS) {
     struct MHD_Response *resp = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
     if (resp) {
@@ -1352,7 +1533,7 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
     return 1;
   }
   unsigned eff = r->method == M_HEAD ? M_GET : r->method;
-  if (!(rd->methods & eff)) {
+  if (!(route_methods(rd) & eff)) {
     char detail[160];
     snprintf(detail, sizeof detail, "%s is not allowed here; allowed: %s", method_label(r->method),
              allow);
@@ -1361,21 +1542,45 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
                    detail, NULL, NULL, hdrs);
     return 1;
   }
-  if ((rd->writes & eff) && !authorized(s, c)) {
+  if (!host_ok(s, c)) {
+    *res = problem(s, c, r, MHD_HTTP_MISDIRECTED_REQUEST, "bad-host", "Host not served",
+                   "this server does not answer for this Host name (see serve --allowed-hosts)",
+                   NULL, NULL, NULL);
+    return 1;
+  }
+  int protected_read = s->cfg.auth_reads && r->route != R_HEALTH && r->route != R_READY &&
+                       r->route != R_ROOT && r->route != R_STATIC;
+  if (((rd->writes & eff) || protected_read) && !authorized(s, c)) {
     const char *hdrs[] = {"WWW-Authenticate", "Bearer realm=\"aerotether\"", NULL};
-    *res = problem(s, c, r, MHD_HTTP_UNAUTHORIZED, "unauthorized", "Unauthorized",
-                   "this server requires 'Authorization: Bearer <token>' for writes", NULL, NULL,
-                   hdrs);
+    *res =
+        problem(s, c, r, MHD_HTTP_UNAUTHORIZED, "unauthorized", "Unauthorized",
+                protected_read ? "this server requires 'Authorization: Bearer <token>'"
+                               : "this server requires 'Authorization: Bearer <token>' for writes",
+                NULL, NULL, hdrs);
+    return 1;
+  }
+  if ((eff == M_POST || eff == M_DELETE) && !origin_ok(s, c)) {
+    *res = problem(s, c, r, MHD_HTTP_FORBIDDEN, "cross-origin", "Cross-origin request refused",
+                   "this Origin may not send POST or DELETE here (see serve --cors)", NULL, NULL,
+                   NULL);
+    return 1;
+  }
+  if (eff == M_POST && has_body(c) && !json_content_type(c)) {
+    *res = problem(s, c, r, MHD_HTTP_UNSUPPORTED_MEDIA_TYPE, "unsupported-media-type",
+                   "Content-Type must be application/json",
+                   "send 'Content-Type: application/json' (curl: -H 'Content-Type: "
+                   "application/json')",
+                   NULL, NULL, NULL);
     return 1;
   }
   const char *cl = header(c, "Content-Length");
   if (cl) {
     char *end;
     unsigned long long n = strtoull(cl, &end, 10);
-    if (*end == 0 && n > s->cfg.max_body_bytes) {
+    if (*end == 0 && n > body_limit(s, r)) {
       char detail[128];
       snprintf(detail, sizeof detail, "the body is %llu bytes; the limit is %zu bytes", n,
-               s->cfg.max_body_bytes);
+               body_limit(s, r));
       *res = problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large",
                      "Request body too large", detail, NULL, NULL, NULL);
       return 1;
@@ -1383,6 +1588,8 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
   }
   return 0;
 }
+
+static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r);
 
 static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const char *url,
                                       const char *method, const char *version,
@@ -1399,6 +1606,7 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     r->method = method_bit(method);
     r->route = match(url, r->param, sizeof r->param, &r->view);
     r->gzip = gz_accepts(header(c, "Accept-Encoding"));
+    guard_set_phase(s->guard, socket_ctx(c), r->method == M_POST ? GUARD_BODY : GUARD_RESPONSE);
     /* A POST is checked at once (an early 413/401 saves reading its body); any other
      * method is answered once MHD has read the whole request: a reply queued on this
      * first call makes MHD close the connection, so GETs would never be kept alive. */
@@ -1406,6 +1614,8 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
       enum MHD_Result res;
       r->prechecked = 1;
       if (precheck(s, c, r, &res)) return res;
+      /* a full queue answers 429 before the body is read or parsed */
+      if (r->route == R_RUNS && refuse_early(s, c)) return queue_full(s, c, r);
     }
     return MHD_YES;
   }
@@ -1416,13 +1626,22 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
   if (*upload_data_size > 0) {
     size_t n = *upload_data_size;
     *upload_data_size = 0;
-    if (r->too_large || r->len + n > s->cfg.max_body_bytes) {
-      /* MHD cannot answer in the middle of an upload: drop the rest, answer at the end */
+    if (r->too_large || r->len + n > body_limit(s, r)) {
+      /* A chunked body passed the limit (one with Content-Length got its 413 before a byte
+       * was read). libmicrohttpd cannot answer in the middle of a body: up to
+       * DISCARD_MAX_BYTES more are read and dropped, so that a body a little over the limit
+       * still gets its 413 at its end; past that the connection is closed. */
       r->too_large = 1;
       free(r->body);
       r->body = NULL;
       r->len = r->cap = 0;
-      return MHD_YES;
+      r->discarded += n;
+      if (r->discarded <= DISCARD_MAX_BYTES) return MHD_YES;
+      SRV_LOG(DEBUG, "%s %s: chunked body %zu bytes over %zu: connection closed", method, url,
+              r->discarded, body_limit(s, r));
+      metrics_problem(s->m, "body-too-large");
+      metrics_http(s->m, method_label(r->method), routes[r->route].path, 413);
+      return MHD_NO;
     }
     if (r->len + n + 1 > r->cap) {
       size_t cap = r->cap ? r->cap : 16384;
@@ -1438,10 +1657,10 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     r->body[r->len] = 0;
     return MHD_YES;
   }
+  guard_set_phase(s->guard, socket_ctx(c), GUARD_RESPONSE);
   if (r->too_large) {
     char detail[128];
-    snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes",
-             s->cfg.max_body_bytes);
+    snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes", body_limit(s, r));
     return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large", "Request body too large",
                    detail, NULL, NULL, NULL);
   }
@@ -1450,7 +1669,64 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     r->prechecked = 1;
     if (precheck(s, c, r, &res)) return res;
   }
+  if (r->body) return dispatch_body(s, c, r);
   return dispatch(s, c, r);
+}
+
+/* JSON values in text (commas, containers) counted without building a tree: an upper
+ * bound of the cJSON items a parse would allocate (about 64 bytes each). */
+static size_t json_values(const char *t, size_t n) {
+  size_t v = 1;
+  int in_str = 0;
+  for (size_t i = 0; i < n; i++) {
+    char ch = t[i];
+    if (in_str) {
+      if (ch == '\\')
+        i++;
+      else if (ch == '"')
+        in_str = 0;
+    } else if (ch == '"') {
+      in_str = 1;
+    } else if (ch == ',' || ch == '[' || ch == '{') {
+      v++;
+    }
+  }
+  return v;
+}
+
+/* A whole body has arrived: it must be UTF-8 and hold at most --max-json-values values;
+ * bodies over BIG_BODY_BYTES are parsed --max-big-parses at a time (503 beyond), which
+ * bounds the memory of the cJSON trees in flight. */
+#define BIG_BODY_BYTES ((size_t)64 * 1024)
+static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r) {
+  size_t ok = utf8_valid_prefix(r->body, r->len);
+  if (ok != r->len) {
+    api_errors e = {0};
+    api_errors_add(&e, "", "the body is not valid UTF-8 at byte %zu (0x%02x)", ok,
+                   (unsigned char)r->body[ok]);
+    return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "invalid-utf8", "Body is not UTF-8",
+                   "JSON text must be UTF-8 (RFC 8259)", &e, "pointer", NULL);
+  }
+  size_t values = json_values(r->body, r->len);
+  if (s->cfg.max_json_values > 0 && values > (size_t)s->cfg.max_json_values) {
+    char detail[160];
+    snprintf(detail, sizeof detail, "the body holds about %zu JSON values; the limit is %ld",
+             values, s->cfg.max_json_values);
+    return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "too-many-values", "Too many JSON values",
+                   detail, NULL, NULL, NULL);
+  }
+  int big = r->len > BIG_BODY_BYTES;
+  if (big && atomic_fetch_add(&s->big_parses, 1) >= s->cfg.max_big_parses) {
+    atomic_fetch_sub(&s->big_parses, 1);
+    const char *hdrs[] = {"Retry-After", "1", NULL};
+    char detail[128];
+    snprintf(detail, sizeof detail, "%d large bodies (over %zu KiB) are being parsed; retry in 1 s",
+             s->cfg.max_big_parses, BIG_BODY_BYTES / 1024);
+    return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "busy", "Busy", detail, NULL, NULL, hdrs);
+  }
+  enum MHD_Result rc = dispatch(s, c, r);
+  if (big) atomic_fetch_sub(&s->big_parses, 1);
+  return rc;
 }
 
 static void mhd_logger(void *cls, const char *fmt, va_list ap) {
@@ -1460,7 +1736,21 @@ static void mhd_logger(void *cls, const char *fmt, va_list ap) {
   size_t n = strlen(msg);
   while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r'))
     msg[--n] = 0;
-  SRV_LOG(INFO, "http: %s", msg); /* mostly clients that went away */
+  /* mostly clients that went away or were cut by the guard: at debug, so that a flood of
+   * bad connections cannot flood the log (the guard counts them in /metrics) */
+  SRV_LOG(DEBUG, "http: %s", msg);
+}
+
+static void notify_connection(void *cls, struct MHD_Connection *c, void **socket_context,
+                              enum MHD_ConnectionNotificationCode toe) {
+  server *s = cls;
+  if (toe == MHD_CONNECTION_NOTIFY_STARTED) {
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+    if (ci) guard_opened(s->guard, ci->connect_fd, socket_context);
+  } else {
+    guard_closed(s->guard, socket_context);
+  }
 }
 
 int http_start(server *s, char *err, size_t errlen) {
@@ -1472,6 +1762,23 @@ int http_start(server *s, char *err, size_t errlen) {
     snprintf(err, errlen, "--bind '%s' is not an IPv4 address", s->bind);
     return -1;
   }
+  if (!is_loopback_ipv4(s->bind) && !s->token) {
+    snprintf(err, errlen,
+             "--bind %s reaches beyond this machine: it needs --token-file (without a token "
+             "anyone who can connect could submit and cancel runs)",
+             s->bind);
+    return -1;
+  }
+  guard_config gc = {.headers_s = s->cfg.headers_timeout_s,
+                     .body_s = s->cfg.body_timeout_s,
+                     .max_connections = s->cfg.max_connections,
+                     .headroom = s->cfg.headroom,
+                     .pressure_grace_s = 1.0};
+  s->guard = guard_create(&gc);
+  if (!s->guard) {
+    snprintf(err, errlen, "cannot start the connection guard");
+    return -1;
+  }
   unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                    MHD_USE_ERROR_LOG;
   unsigned threads = s->cfg.http_threads > 0 ? (unsigned)s->cfg.http_threads : 1;
@@ -1480,9 +1787,9 @@ int http_start(server *s, char *err, size_t errlen) {
       mhd_logger, s, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&addr, MHD_OPTION_THREAD_POOL_SIZE,
       threads, MHD_OPTION_CONNECTION_LIMIT, s->cfg.max_connections,
       MHD_OPTION_PER_IP_CONNECTION_LIMIT, s->cfg.max_per_ip, MHD_OPTION_CONNECTION_TIMEOUT,
-      s->cfg.timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(32 * 1024),
-      MHD_OPTION_NOTIFY_COMPLETED, completed, s, MHD_OPTION_LISTEN_BACKLOG_SIZE, 1024u,
-      MHD_OPTION_END);
+      s->cfg.timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT, MHD_MEMORY_LIMIT,
+      MHD_OPTION_NOTIFY_COMPLETED, completed, s, MHD_OPTION_NOTIFY_CONNECTION, notify_connection, s,
+      MHD_OPTION_LISTEN_BACKLOG_SIZE, 1024u, MHD_OPTION_END);
   if (!s->d) {
     snprintf(err, errlen, "cannot listen on %s:%d (%s)", s->bind, s->cfg.port, strerror(errno));
     return -1;

@@ -5,10 +5,13 @@
 
 #include <microhttpd.h>
 #include <pthread.h>
+#include <stdatomic.h>
 
 #include "api/provenance.h"
 #include "server/batch.h"
+#include "server/guard.h"
 #include "server/jobs.h"
+#include "server/limits.h"
 #include "server/metrics.h"
 #include "server/render_http.h"
 #include "server/serve.h"
@@ -17,15 +20,19 @@
 
 struct server {
   server_config cfg; /* strings below are owned copies */
-  char *bind, *data_dir, *api_dir, *static_dir, *token, *cors_origins;
+  char *bind, *data_dir, *api_dir, *static_dir, *token, *cors_origins, *allowed_hosts;
   store *st;
   sse_hub *hub;
   metrics *m;
+  task_pool *pool; /* runs, renders and analyses (server/pool.h) */
+  server_limits limits;
   jobs *jobs;
   rhttp_pool *render;
   batch_mgr *batch;      /* server/batch.c */
   struct bhttp *batches; /* server/batch_http.c */
   struct MHD_Daemon *d;
+  guard *guard;          /* per-request deadlines, connection headroom */
+  atomic_int big_parses; /* bodies over 64 KiB being parsed now */
   int port;
   int stopping;
   pthread_mutex_t maint_mu;
@@ -35,8 +42,10 @@ struct server {
 /* Starts the MHD daemon on s->cfg; fills s->d and s->port. */
 int http_start(server *s, char *err, size_t errlen);
 
-/* Deletes finished runs past the retention (no-op when retention_days is 0). */
-void server_purge(server *s);
+/* Room for a new run of about need_bytes under --data-quota-mb (purging the oldest finished
+ * runs first with --quota-purge): 0 when it fits (or there is no quota), -1 when not;
+ * *used_bytes gets the data directory's usage. */
+int server_quota_room(server *s, double need_bytes, double *used_bytes);
 
 /* SHA-256 of a byte string, as "sha256:<64 hex>" (api_scenario_hash). */
 void http_hash(const char *data, size_t len, char out[API_HASH_LEN]);

@@ -1,45 +1,19 @@
-/* server/serve.c - server lifecycle and the `aerotether serve` command line. */
+/* server/serve.c - server lifecycle (the command line is server/serve_cli.c). */
 #include "server/serve.h"
 
+#include <dirent.h>
 #include <errno.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include "server/analysis.h"
 #include "server/batch_http.h"
 #include "server/http.h"
 #include "server/log.h"
-
-server_config server_default_config(void) {
-  return (server_config){
-      .bind = "127.0.0.1",
-      .port = 8080,
-      .data_dir = "./data",
-      .api_dir = "api",
-      .static_dir = "static",
-      .workers = 2,
-      .queue_max = 64,
-      .http_threads = 4,
-      .token = NULL,
-      .cors_origins = NULL,
-      .max_body_bytes = 4u << 20,
-      .max_connections = 1024,
-      .max_per_ip = 600,
-      .timeout_s = 60,
-      .max_nodes = 20000,
-      .max_steps = 2.0e8,
-      .max_attempts = 3,
-      .heartbeat_s = 15.0,
-      .progress_interval_s = 0.1,
-      .retention_days = 0.0,
-      .render_threads = 2,
-      .render_cache_mb = 256.0,
-      .batch_max_runs = 10000,
-      .batch_inflight = 0,
-  };
-}
+#include "server/retention.h"
 
 static char *dup_or_null(const char *s) {
   return s ? strdup(s) : NULL;
@@ -47,9 +21,11 @@ static char *dup_or_null(const char *s) {
 
 static void server_free(server *s) {
   if (!s) return;
-  batch_mgr_free(s->batch);
+  batch_mgr_free(s->batch); /* its feeder submits to the pool */
   bhttp_free(s->batches);
+  pool_free(s->pool); /* then: its threads use everything below */
   jobs_free(s->jobs);
+  guard_free(s->guard);
   rhttp_pool_free(s->render);
   sse_hub_free(s->hub);
   store_close(s->st);
@@ -61,32 +37,86 @@ static void server_free(server *s) {
   free(s->static_dir);
   free(s->token);
   free(s->cors_origins);
+  free(s->allowed_hosts);
   free(s);
 }
 
-void server_purge(server *s) {
-  if (s->cfg.retention_days <= 0) return;
-  double now = jobs_now();
-  pthread_mutex_lock(&s->maint_mu);
-  int due = now - s->last_purge_s > 3600.0;
-  if (due) s->last_purge_s = now;
-  pthread_mutex_unlock(&s->maint_mu);
-  if (!due) return;
-  enum { MAX = 1024 };
-  char(*ids)[STORE_ID_LEN] = malloc(MAX * sizeof *ids);
-  if (!ids) return;
-  int n = 0;
-  if (store_purge(s->st, now - s->cfg.retention_days * 86400.0, ids, MAX, &n) == STORE_OK) {
-    for (int i = 0; i < n && i < MAX; i++) {
-      char path[4200];
-      snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, ids[i]);
-      unlink(path);
-      rhttp_cache_forget(s->render, ids[i]);
-    }
-    if (n)
-      SRV_LOG(INFO, "retention: deleted %d run(s) older than %g days", n, s->cfg.retention_days);
+/* Deletes the runs of ids (the store has already) : their trajectories and cached images. */
+static void forget_runs(server *s, char (*ids)[STORE_ID_LEN], int n) {
+  for (int i = 0; i < n; i++) {
+    char path[4200];
+    snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, ids[i]);
+    unlink(path);
+    rhttp_cache_forget(s->render, ids[i]);
   }
-  free(ids);
+}
+
+/* Bytes the data directory holds: trajectories and the store's files (the render cache has
+ * its own bound). One stat per run: fine for tens of thousands of runs. */
+static double data_usage(server *s) {
+  double total = 0;
+  char path[4200];
+  static const char *const store_files[] = {"aerotether.db", "aerotether.db-wal",
+                                            "aerotether.db-shm"};
+  struct stat sb;
+  for (size_t i = 0; i < sizeof store_files / sizeof store_files[0]; i++) {
+    snprintf(path, sizeof path, "%s/%s", s->data_dir, store_files[i]);
+    if (stat(path, &sb) == 0) total += (double)sb.st_size;
+  }
+  snprintf(path, sizeof path, "%s/runs", s->data_dir);
+  DIR *d = opendir(path);
+  if (!d) return total;
+  struct dirent *e;
+  while ((e = readdir(d))) {
+    if (e->d_name[0] == '.') continue;
+    snprintf(path, sizeof path, "%s/runs/%s", s->data_dir, e->d_name);
+    if (stat(path, &sb) == 0 && S_ISREG(sb.st_mode)) total += (double)sb.st_size;
+  }
+  closedir(d);
+  return total;
+}
+
+/* The finished run that finished first: its finish time, or 0 when there is none. */
+static double oldest_finished(server *s) {
+  double best = 0;
+  for (int st = RUN_SUCCEEDED; st <= RUN_CANCELLED; st++) {
+    char ids[1][STORE_ID_LEN];
+    int n = 0;
+    if (store_ids_in_state(s->st, (run_state)st, ids, 1, &n) != STORE_OK || n == 0) continue;
+    store_run r;
+    if (store_get(s->st, ids[0], 0, &r) != STORE_OK) continue;
+    if (r.finished_s > 0 && (best == 0 || r.finished_s < best)) best = r.finished_s;
+    store_run_clear(&r);
+  }
+  return best;
+}
+
+int server_quota_room(server *s, double need_bytes, double *used_out) {
+  *used_out = 0;
+  if (s->cfg.data_quota_mb <= 0) return 0;
+  double quota = s->cfg.data_quota_mb * 1048576.0;
+  pthread_mutex_lock(&s->maint_mu); /* one purge at a time */
+  double used = data_usage(s);
+  int purged = 0;
+  while (s->cfg.quota_purge && used + need_bytes > quota) {
+    double t = oldest_finished(s);
+    if (t <= 0) break;
+    enum { MAX = 256 };
+    char(*ids)[STORE_ID_LEN] = malloc(MAX * sizeof *ids);
+    int n = 0;
+    int rc = ids ? store_purge(s->st, t + 1e-3, ids, MAX, &n) : STORE_EIO;
+    if (rc == STORE_OK) forget_runs(s, ids, n < MAX ? n : MAX);
+    free(ids);
+    if (rc != STORE_OK || n == 0) break;
+    purged += n;
+    used = data_usage(s);
+  }
+  pthread_mutex_unlock(&s->maint_mu);
+  if (purged)
+    SRV_LOG(INFO, "quota: deleted the %d oldest finished run(s); %.1f of %.1f MB used", purged,
+            used / 1048576.0, quota / 1048576.0);
+  *used_out = used;
+  return used + need_bytes > quota ? -1 : 0;
 }
 
 int server_start(const server_config *cfg, server **out, char *err, size_t errlen) {
@@ -110,6 +140,9 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
   s->cfg.static_dir = s->static_dir;
   s->cfg.token = s->token;
   s->cfg.cors_origins = s->cors_origins;
+  s->allowed_hosts =
+      dup_or_null(cfg->allowed_hosts && *cfg->allowed_hosts ? cfg->allowed_hosts : NULL);
+  s->cfg.allowed_hosts = s->allowed_hosts;
   if (s->cfg.queue_max < 1) s->cfg.queue_max = 1;
   s->m = metrics_create();
   if (!s->m || !s->bind || !s->data_dir || !s->api_dir || !s->static_dir) {
@@ -128,19 +161,34 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
     return -1;
   }
   server_purge(s);
-  jobs_config jc = {.workers = s->cfg.workers,
-                    .queue_max = s->cfg.queue_max,
-                    .max_attempts = s->cfg.max_attempts,
-                    .data_dir = s->data_dir,
-                    .progress_min_interval_s = s->cfg.progress_interval_s};
-  s->jobs = jobs_create(&jc, s->st, s->hub, s->m, err, errlen);
-  if (!s->jobs) {
+  s->limits = (server_limits){.max_nodes = s->cfg.max_nodes,
+                              .max_steps = s->cfg.max_steps,
+                              .max_statics_iterations = s->cfg.max_statics_iterations,
+                              .max_samples = s->cfg.max_samples,
+                              .max_traj_bytes = s->cfg.max_trajectory_mb * 1048576.0};
+  /* the one pool: runs, renders, analyses, each on its own lane of threads */
+  pool_lane_config lanes[POOL_LANE_COUNT] = {
+      [POOL_LANE_RUN] = jobs_lane_config(s->cfg.workers, s->cfg.queue_max),
+      [POOL_LANE_RENDER] = rhttp_lane_config(s->cfg.render_threads),
+      [POOL_LANE_ANALYSIS] = analysis_lane_config(s->cfg.analysis_threads, s->cfg.analysis_queue)};
+  s->pool = pool_create(lanes, err, errlen);
+  if (!s->pool) {
     server_free(s);
     return -1;
   }
-  s->render = rhttp_pool_create(s->cfg.render_threads, s->data_dir,
-                                (size_t)(s->cfg.render_cache_mb * 1048576.0), s->m, err, errlen);
+  s->render = rhttp_pool_create(s->pool, s->data_dir, (size_t)(s->cfg.render_cache_mb * 1048576.0),
+                                s->m, err, errlen);
   if (!s->render) {
+    server_free(s);
+    return -1;
+  }
+  jobs_config jc = {.max_attempts = s->cfg.max_attempts,
+                    .data_dir = s->data_dir,
+                    .progress_min_interval_s = s->cfg.progress_interval_s,
+                    .max_traj_bytes = s->limits.max_traj_bytes,
+                    .min_free_bytes = s->cfg.min_free_mb * 1048576.0};
+  s->jobs = jobs_create(&jc, s->pool, s->st, s->hub, s->m, err, errlen);
+  if (!s->jobs) {
     server_free(s);
     return -1;
   }
@@ -173,235 +221,20 @@ int server_port(const server *s) {
 void server_stop(server *s) {
   if (!s) return;
   s->stopping = 1;
-  /* Stop accepting new connections, then let the workers hand their runs back
-   * (running -> queued, with an event) while the streams can still deliver it. */
-  if (s->d) MHD_quiesce_daemon(s->d);
+  /* Let the workers hand their runs back (running -> queued, with an event) while the
+   * streams can still deliver it; requests that arrive meanwhile are answered (a submit
+   * gets 503 shutting-down). No MHD_quiesce_daemon: with a thread pool and epoll it races
+   * a worker that takes the listen socket out of its epoll set (at the connection limit)
+   * and then aborts the process ("Failed to remove listen FD from epoll set", seen in a
+   * test teardown). */
   batch_mgr_stop(s->batch); /* no more batch submissions while the workers stop */
   jobs_stop(s->jobs);
+  /* running runs go back to queued; queued and running renders and analyses answer 503
+   * and resume their connections (MHD must not stop with suspended ones) */
+  pool_shutdown(s->pool);
   sse_hub_shutdown(s->hub);
-  bhttp_shutdown(s->batches);
-  rhttp_pool_shutdown(s->render); /* resumes every suspended render request */
+  bhttp_shutdown(s->batches); /* ends the batch event streams */
   if (s->d) MHD_stop_daemon(s->d);
   s->d = NULL;
   server_free(s);
-}
-
-/* ---- command line --------------------------------------------------------------- */
-
-static void usage(FILE *f) {
-  server_config d = server_default_config();
-  fprintf(f,
-          "usage: aerotether serve [options]\n"
-          "\n"
-          "Runs the HTTP service: submit scenarios, stream progress, fetch results.\n"
-          "\n"
-          "  --port N            TCP port (default %d; 0 = any free port)\n"
-          "  --bind ADDR         IPv4 address to listen on (default %s; 0.0.0.0 = all)\n"
-          "  --data DIR          store and trajectory files (default %s)\n"
-          "  --workers N         simulation threads (default %d)\n"
-          "  --queue N           queued runs before 429 (default %d)\n"
-          "  --http-threads N    HTTP polling threads (default %d)\n"
-          "  --token-file F      require 'Authorization: Bearer <first line of F>' for writes\n"
-          "  --cors ORIGINS      allowed browser origins, comma-separated, or '*'\n"
-          "  --max-body BYTES    request body limit (default %zu)\n"
-          "  --max-connections N open connections (default %u)\n"
-          "  --max-per-ip N      open connections per client address, 0 = no limit (default %u)\n"
-          "  --timeout S         idle connection timeout (default %u s)\n"
-          "  --max-nodes N       nodes per scenario (default %ld)\n"
-          "  --max-steps N       integration steps per scenario (default %.0f)\n"
-          "  --max-attempts N    restarts before an interrupted run is failed (default %d)\n"
-          "  --heartbeat S       event-stream heartbeat (default %g s)\n"
-          "  --retention-days D  delete finished runs older than D days (default 0 = keep)\n"
-          "  --render-threads N  PNG render threads, one GL context each (default %d)\n"
-          "  --render-cache-mb M bound of the PNG cache in DIR/render-cache (default %g; 0 = off)\n"
-          "  --batch-max-runs N  runs per batch (default 10000)\n"
-          "  --batch-inflight N  batch runs queued or running at once (default: --workers)\n"
-          "  --api-dir DIR       where openapi.json and examples/ are (default %s)\n"
-          "  --static-dir DIR    dashboard files (default %s)\n"
-          "  --log-level L       error, warn, info, debug (default info)\n"
-          "  -h, --help          this text\n"
-          "\n"
-          "SIGINT/SIGTERM stop the server: running runs go back to the queue and restart on\n"
-          "the next start with the same --data.\n",
-          d.port, d.bind, d.data_dir, d.workers, d.queue_max, d.http_threads, d.max_body_bytes,
-          d.max_connections, d.max_per_ip, d.timeout_s, d.max_nodes, d.max_steps, d.max_attempts,
-          d.heartbeat_s, d.render_threads, d.render_cache_mb, d.api_dir, d.static_dir);
-}
-
-static int arg_long(const char *opt, const char *v, long lo, long hi, long *out) {
-  char *end;
-  errno = 0;
-  long x = v ? strtol(v, &end, 10) : 0;
-  if (!v || *end || errno || x < lo || x > hi) {
-    fprintf(stderr, "aerotether serve: %s needs an integer %ld..%ld\n", opt, lo, hi);
-    return -1;
-  }
-  *out = x;
-  return 0;
-}
-
-static int arg_double(const char *opt, const char *v, double lo, double *out) {
-  char *end;
-  double x = v ? strtod(v, &end) : 0;
-  if (!v || *end || !(x >= lo) || x > 1e300) {
-    fprintf(stderr, "aerotether serve: %s needs a number >= %g\n", opt, lo);
-    return -1;
-  }
-  *out = x;
-  return 0;
-}
-
-static char *read_token(const char *path) {
-  FILE *f = fopen(path, "r");
-  if (!f) {
-    fprintf(stderr, "aerotether serve: cannot read --token-file %s: %s\n", path, strerror(errno));
-    return NULL;
-  }
-  char buf[512] = "";
-  char *ok = fgets(buf, sizeof buf, f);
-  fclose(f);
-  size_t n = ok ? strlen(buf) : 0;
-  while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r' || buf[n - 1] == ' '))
-    buf[--n] = 0;
-  if (n == 0) {
-    fprintf(stderr, "aerotether serve: --token-file %s is empty\n", path);
-    return NULL;
-  }
-  return strdup(buf);
-}
-
-int server_serve_main(int argc, char **argv) {
-  server_config cfg = server_default_config();
-  char *token = NULL;
-  long v;
-  double x;
-  for (int i = 1; i < argc; i++) {
-    const char *a = argv[i];
-    const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-#define OPT(name) (strcmp(a, name) == 0 && (i++, 1))
-    if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-      usage(stdout);
-      free(token);
-      return 0;
-    } else if (OPT("--port")) {
-      if (arg_long(a, val, 0, 65535, &v)) goto bad;
-      cfg.port = (int)v;
-    } else if (OPT("--bind")) {
-      if (!val) goto missing;
-      cfg.bind = val;
-    } else if (OPT("--data")) {
-      if (!val) goto missing;
-      cfg.data_dir = val;
-    } else if (OPT("--workers")) {
-      if (arg_long(a, val, 1, 1024, &v)) goto bad;
-      cfg.workers = (int)v;
-    } else if (OPT("--queue")) {
-      if (arg_long(a, val, 1, 1000000, &v)) goto bad;
-      cfg.queue_max = (int)v;
-    } else if (OPT("--http-threads")) {
-      if (arg_long(a, val, 1, 256, &v)) goto bad;
-      cfg.http_threads = (int)v;
-    } else if (OPT("--token-file")) {
-      if (!val) goto missing;
-      free(token);
-      token = read_token(val);
-      if (!token) return 2;
-      cfg.token = token;
-    } else if (OPT("--cors")) {
-      if (!val) goto missing;
-      cfg.cors_origins = val;
-    } else if (OPT("--max-body")) {
-      if (arg_long(a, val, 1024, 1L << 30, &v)) goto bad;
-      cfg.max_body_bytes = (size_t)v;
-    } else if (OPT("--max-connections")) {
-      if (arg_long(a, val, 1, 1000000, &v)) goto bad;
-      cfg.max_connections = (unsigned)v;
-    } else if (OPT("--max-per-ip")) {
-      if (arg_long(a, val, 0, 1000000, &v)) goto bad;
-      cfg.max_per_ip = (unsigned)v;
-    } else if (OPT("--timeout")) {
-      if (arg_long(a, val, 1, 86400, &v)) goto bad;
-      cfg.timeout_s = (unsigned)v;
-    } else if (OPT("--max-nodes")) {
-      if (arg_long(a, val, 1, 100000000L, &v)) goto bad;
-      cfg.max_nodes = v;
-    } else if (OPT("--max-steps")) {
-      if (arg_double(a, val, 1, &x)) goto bad;
-      cfg.max_steps = x;
-    } else if (OPT("--max-attempts")) {
-      if (arg_long(a, val, 1, 1000, &v)) goto bad;
-      cfg.max_attempts = (int)v;
-    } else if (OPT("--heartbeat")) {
-      if (arg_double(a, val, 0.05, &x)) goto bad;
-      cfg.heartbeat_s = x;
-    } else if (OPT("--retention-days")) {
-      if (arg_double(a, val, 0, &x)) goto bad;
-      cfg.retention_days = x;
-    } else if (OPT("--render-threads")) {
-      if (arg_long(a, val, 1, 64, &v)) goto bad;
-      cfg.render_threads = (int)v;
-    } else if (OPT("--batch-max-runs")) {
-      if (arg_long(a, val, 1, 1000000, &v)) goto bad;
-      cfg.batch_max_runs = (int)v;
-    } else if (OPT("--batch-inflight")) {
-      if (arg_long(a, val, 1, 1024, &v)) goto bad;
-      cfg.batch_inflight = (int)v;
-    } else if (OPT("--render-cache-mb")) {
-      if (arg_double(a, val, 0, &x)) goto bad;
-      cfg.render_cache_mb = x;
-    } else if (OPT("--api-dir")) {
-      if (!val) goto missing;
-      cfg.api_dir = val;
-    } else if (OPT("--static-dir")) {
-      if (!val) goto missing;
-      cfg.static_dir = val;
-    } else if (OPT("--log-level")) {
-      int k = -1;
-      for (int l = 0; val && l < SRV_LOG_LEVEL_COUNT; l++)
-        if (strcmp(val, srv_log_level_names[l]) == 0) k = l;
-      if (k < 0) {
-        fprintf(stderr, "aerotether serve: --log-level is error, warn, info or debug\n");
-        goto bad;
-      }
-      srv_log_set_level((srv_log_level)k);
-    } else {
-      fprintf(stderr, "aerotether serve: unknown option '%s' (see --help)\n", a);
-      goto bad;
-    }
-#undef OPT
-    continue;
-  missing:
-    fprintf(stderr, "aerotether serve: %s needs a value\n", a);
-    goto bad;
-  }
-
-  /* Block the stop signals in every thread; this one waits for them. */
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &set, NULL);
-  signal(SIGPIPE, SIG_IGN);
-
-  server *s = NULL;
-  char err[512] = "";
-  if (server_start(&cfg, &s, err, sizeof err)) {
-    fprintf(stderr, "aerotether serve: %s\n", err);
-    free(token);
-    return 1;
-  }
-  SRV_LOG(INFO, "listening on http://%s:%d (data %s, %d workers, queue %d%s)", cfg.bind,
-          server_port(s), cfg.data_dir, cfg.workers, cfg.queue_max,
-          cfg.token ? ", token required for writes" : "");
-  int sig = 0;
-  sigwait(&set, &sig);
-  SRV_LOG(INFO, "%s: stopping (running runs return to the queue)",
-          sig == SIGINT ? "SIGINT" : "SIGTERM");
-  server_stop(s);
-  free(token);
-  SRV_LOG(INFO, "stopped");
-  return 0;
-bad:
-  free(token);
-  return 2;
 }
