@@ -38,6 +38,7 @@
 #include "api/spectrum.h"
 #include "render/render.h"
 #include "server/analysis.h"
+#include "server/batch_http.h"
 #include "server/limits.h"
 #include "server/log.h"
 #include "server/gzip.h"
@@ -72,6 +73,7 @@ typedef enum {
   R_TRAJ,
   R_RENDER,
   R_CHANNELS,
+  R_BATCH,
   R_COUNT
 } route_kind;
 
@@ -113,6 +115,7 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_channels(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r);
 
 /* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
  * all come from here; a new route is a row (and an enum value).
@@ -162,6 +165,9 @@ static const route_def routes[R_COUNT] = {
     [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0, Q_TRAJ, ""},
     [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0, "*render", ""},
     [R_CHANNELS] = {"/v1/runs/{id}/channels", NULL, h_channels, NULL, NULL, 0, "", ""},
+    /* the union of the batch routes' parameters (server/batch_http.c) */
+    [R_BATCH] = {"/v1/batches...", NULL, h_batch, h_batch, NULL, M_POST,
+                 "limit,before,metric,x,y,axis,format", ""},
 };
 
 static unsigned route_methods(const route_def *rd) {
@@ -1511,6 +1517,17 @@ static enum MHD_Result h_statics(server *s, struct MHD_Connection *c, req *r) {
 
 static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r) {
   return h_analysis(s, c, r, ANALYSIS_STABILITY);
+}
+
+/* /v1/batches...: server/batch_http.c answers; errors go through problem() here. */
+static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r) {
+  bhttp_out o;
+  bhttp_handle(s->batches, c, r->method == M_POST, r->url, r->body, r->len, &o);
+  if (!o.slug) return reply(s, c, r, o.code, o.resp);
+  enum MHD_Result rc = problem(s, c, r, o.code, o.slug, o.title, o.detail[0] ? o.detail : NULL,
+                               o.errs, o.err_key, NULL);
+  free(o.errs);
+  return rc;
 }
 
 /* The handler of the request's method (precheck has answered 404 and 405). */

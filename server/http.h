@@ -8,6 +8,7 @@
 #include <stdatomic.h>
 
 #include "api/provenance.h"
+#include "server/batch.h"
 #include "server/guard.h"
 #include "server/jobs.h"
 #include "server/limits.h"
@@ -27,6 +28,8 @@ struct server {
   server_limits limits;
   jobs *jobs;
   rhttp_pool *render;
+  batch_mgr *batch;      /* server/batch.c */
+  struct bhttp *batches; /* server/batch_http.c */
   struct MHD_Daemon *d;
   guard *guard;          /* per-request deadlines, connection headroom */
   atomic_int big_parses; /* bodies over 64 KiB being parsed now */
