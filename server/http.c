@@ -25,6 +25,7 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/socket.h>
+#include <time.h>
 
 #include <cjson/cJSON.h>
 
@@ -42,6 +43,7 @@
 #include "server/limits.h"
 #include "server/log.h"
 #include "server/gzip.h"
+#include "server/report_http.h"
 #include "server/retention.h"
 #include "server/runs_meta.h"
 #include "server/traj.h"
@@ -73,6 +75,8 @@ typedef enum {
   R_TRAJ,
   R_RENDER,
   R_CHANNELS,
+  R_REPORT,
+  R_BUNDLE,
   R_BATCH,
   R_COUNT
 } route_kind;
@@ -115,6 +119,8 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_channels(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_report(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_bundle(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r);
 
 /* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
@@ -165,6 +171,8 @@ static const route_def routes[R_COUNT] = {
     [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0, Q_TRAJ, ""},
     [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0, "*render", ""},
     [R_CHANNELS] = {"/v1/runs/{id}/channels", NULL, h_channels, NULL, NULL, 0, "", ""},
+    [R_REPORT] = {"/v1/runs/{id}/report", NULL, h_report, NULL, NULL, 0, "", ""},
+    [R_BUNDLE] = {"/v1/runs/{id}/bundle.zip", NULL, h_bundle, NULL, NULL, 0, "", ""},
     /* the union of the batch routes' parameters (server/batch_http.c) */
     [R_BATCH] = {"/v1/batches...", NULL, h_batch, h_batch, NULL, M_POST,
                  "limit,before,metric,x,y,axis,format", ""},
@@ -297,6 +305,7 @@ struct req {
   int view;           /* render route: render_view, -1 = unknown */
   rhttp_job *job;     /* render route: the job while (and after) a render thread has it */
   analysis_job *ajob; /* analysis routes: the job while (and after) the pool has it */
+  report_job *rep;    /* report, bundle: its views on the render lane, then the page */
   const char *url;
   char *body;
   size_t len, cap;
@@ -305,6 +314,7 @@ struct req {
   size_t discarded; /* bytes dropped since (the connection is closed past DISCARD_MAX_BYTES) */
   int prechecked;   /* route, method, auth and size checks done */
   int gzip;         /* the client accepts gzip (Accept-Encoding) */
+  double t0;        /* when the request's headers were handled (s, monotonic) */
 };
 
 static void *socket_ctx(struct MHD_Connection *c) {
@@ -322,6 +332,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
   if (!r) return;
   rhttp_job_free(r->job);
   analysis_job_free(r->ajob);
+  report_job_free(r->rep);
   free(r->body);
   free(r);
   *con_cls = NULL;
@@ -364,6 +375,12 @@ static void add_cors(server *s, struct MHD_Connection *c, struct MHD_Response *r
       "X-Aerotether-Version");
 }
 
+static double mono_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static enum MHD_Result reply(server *s, struct MHD_Connection *c, req *r, unsigned code,
                              struct MHD_Response *resp) {
   if (!resp) {
@@ -373,6 +390,7 @@ static enum MHD_Result reply(server *s, struct MHD_Connection *c, req *r, unsign
   add_cors(s, c, resp);
   MHD_add_response_header(resp, "X-Aerotether-Version", api_version()); /* provenance */
   metrics_http(s->m, method_label(r->method), routes[r->route].path, (int)code);
+  metrics_http_duration(s->m, routes[r->route].path, mono_now() - r->t0);
   enum MHD_Result rc = MHD_queue_response(c, code, resp);
   MHD_destroy_response(resp);
   r->answered = 1;
@@ -1078,6 +1096,92 @@ static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r) {
       reply_text(s, c, r, MHD_HTTP_OK, "application/json", run.scenario, strlen(run.scenario));
   store_run_clear(&run);
   return out;
+}
+
+/* GET /v1/runs/{id}/report and /bundle.zip (server/report_http.h): the views on the render
+ * lane with the connection suspended, then the page (and the archive). */
+static void download_name(const char *name, const char *id, const char *ext, char *out, size_t len);
+
+static void report_resume(void *arg) {
+  MHD_resume_connection(arg);
+}
+
+static ssize_t zip_cb(void *cls, uint64_t pos, char *buf, size_t max) {
+  (void)pos;
+  ssize_t n = zipw_read(cls, buf, max);
+  if (n > 0) return n;
+  return n == 0 ? MHD_CONTENT_READER_END_OF_STREAM : MHD_CONTENT_READER_END_WITH_ERROR;
+}
+
+static void zip_free_cb(void *cls) {
+  zipw_free(cls);
+}
+
+static enum MHD_Result report_reply(server *s, struct MHD_Connection *c, req *r, int bundle) {
+  size_t len = 0;
+  const char *html = report_job_html(r->rep, &len);
+  if (!html) return internal_error(s, c, r, "out of memory");
+  char fname[200], disp[260];
+  store_run run;
+  if (store_get(s->st, r->param, 0, &run) != STORE_OK)
+    return internal_error(s, c, r, "reading the run failed");
+  download_name(run.name, r->param, bundle ? "zip" : "report.html", fname, sizeof fname);
+  store_run_clear(&run);
+  snprintf(disp, sizeof disp, "%s; filename=\"%s\"", bundle ? "attachment" : "inline", fname);
+  struct MHD_Response *resp = NULL;
+  if (bundle) {
+    zipw *z = report_job_take_zip(r->rep);
+    if (!z) return internal_error(s, c, r, "out of memory");
+    resp = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 64 * 1024, zip_cb, z, zip_free_cb);
+    if (!resp) {
+      zipw_free(z);
+      return internal_error(s, c, r, "out of memory");
+    }
+    MHD_add_response_header(resp, "Content-Type", "application/zip");
+  } else {
+    resp = buffer_response(r, html, len, "text/html; charset=utf-8");
+    if (!resp) return internal_error(s, c, r, "out of memory");
+  }
+  MHD_add_response_header(resp, "Content-Disposition", disp);
+  return reply(s, c, r, MHD_HTTP_OK, resp);
+}
+
+static enum MHD_Result report_start(server *s, struct MHD_Connection *c, req *r, int bundle) {
+  if (r->rep) return report_reply(s, c, r, bundle); /* resumed: the views are drawn */
+  store_run run;
+  int rc = store_get(s->st, r->param, 1, &run);
+  if (rc == STORE_NOTFOUND) return not_found(s, c, r, "no run with this id");
+  if (rc != STORE_OK) return internal_error(s, c, r, "reading the run failed");
+  cJSON *rj = run_json(&run);
+  char *rjt = cJSON_Print(rj);
+  cJSON_Delete(rj);
+  char created[48] = "", finished[48] = "", csv[4200];
+  if (run.created_s > 0) iso_time(run.created_s, created, sizeof created);
+  if (run.finished_s > 0) iso_time(run.finished_s, finished, sizeof finished);
+  snprintf(csv, sizeof csv, "%s/runs/%s.csv", s->data_dir, r->param);
+  report_run_info info = {.run = &run,
+                          .run_json = rjt,
+                          .created = created[0] ? created : NULL,
+                          .finished = finished[0] ? finished : NULL,
+                          .csv_path = csv};
+  int ready = 0;
+  r->rep = report_job_start(s->render, &info, bundle, report_resume, c, &ready);
+  free(rjt);
+  store_run_clear(&run);
+  if (!r->rep) return internal_error(s, c, r, "out of memory");
+  if (ready) return report_reply(s, c, r, bundle);
+  /* Suspend first: a render thread may finish (and resume) before we return. */
+  MHD_suspend_connection(c);
+  report_job_submit(r->rep);
+  return MHD_YES;
+}
+
+static enum MHD_Result h_report(server *s, struct MHD_Connection *c, req *r) {
+  return report_start(s, c, r, 0);
+}
+
+static enum MHD_Result h_bundle(server *s, struct MHD_Connection *c, req *r) {
+  return report_start(s, c, r, 1);
 }
 
 /* GET /v1/runs/{id}/channels: name, unit, description of every channel (api/channels.h) */
@@ -1837,6 +1941,7 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     if (!r) return MHD_NO;
     *con_cls = r;
     r->url = url;
+    r->t0 = mono_now();
     r->method = method_bit(method);
     r->route = match(url, r->param, sizeof r->param, &r->view);
     r->gzip = gz_accepts(header(c, "Accept-Encoding"));

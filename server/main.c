@@ -21,6 +21,7 @@
 #include "server/batch_cli.h"
 #include "server/limits.h"
 #include "server/render_cli.h"
+#include "server/report_files.h"
 #include "server/serve.h"
 
 static const char *const exit_help = AT_EXIT_HELP;
@@ -231,22 +232,27 @@ static int write_text(const char *dst, const char *text, size_t len) {
 }
 
 static int cmd_run(int argc, char **argv) {
-  const char *path = NULL, *out = "out";
+  const char *path = NULL, *out = "out", *report = NULL;
   int quiet = 0;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--help") == 0) {
-      printf("usage: aerotether run SCENARIO.json [--out DIR] [--quiet]\n"
+      printf("usage: aerotether run SCENARIO.json [--out DIR] [--report FILE.html] [--quiet]\n"
              "Simulates the scenario and writes DIR/summary.json (statistics of every channel),\n"
              "DIR/trajectory.csv (t_s, point positions, line end tensions, node positions,\n"
              "element tensions, controller channels) and DIR/scenario.json (the input, for\n"
              "`aerotether render --from DIR`).\n"
-             "DIR defaults to ./out. A progress bar is drawn on stderr when it is a terminal.\n%s",
+             "DIR defaults to ./out. A progress bar is drawn on stderr when it is a terminal.\n"
+             "--report FILE writes the run's report: one self-contained printable HTML page\n"
+             "(provenance, key figures, warnings, the four views, the main time histories, the\n"
+             "scenario), the page GET /v1/runs/{id}/report serves.\n%s",
              exit_help);
       return 0;
     } else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
       out = argv[++i];
     } else if (strcmp(argv[i], "--quiet") == 0) {
       quiet = 1;
+    } else if (strcmp(argv[i], "--report") == 0 && i + 1 < argc) {
+      report = argv[++i];
     } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
       fprintf(stderr, "aerotether run: unknown option %s (see --help)\n", argv[i]);
       return EXIT_USAGE;
@@ -318,6 +324,16 @@ static int cmd_run(int argc, char **argv) {
     return EXIT_IO;
   }
   if (!quiet) fprintf(stderr, "wrote %s and %s\n", sum_path, csv_path);
+  if (report) {
+    char msg[400] = "";
+    int rrc = report_write_from_dir(out, report, msg, sizeof msg);
+    if (rrc) {
+      fprintf(stderr, "aerotether run: report: %s\n", msg);
+      return EXIT_IO;
+    }
+    if (msg[0]) fprintf(stderr, "aerotether run: report: %s\n", msg);
+    if (!quiet) fprintf(stderr, "wrote %s\n", report);
+  }
   return 0;
 }
 

@@ -1,17 +1,33 @@
 /* server/metrics.c - fixed tables of labelled counters under one mutex. */
 #include "server/metrics.h"
 
+#include <dirent.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "api/provenance.h"
 
 #define METRICS_MAX_SERIES 256
 static const double run_buckets[] = {0.1, 0.5, 1, 5, 10, 30, 60, 300, 1800};
 #define N_BUCKETS (sizeof run_buckets / sizeof run_buckets[0])
 static const double render_buckets[] = {0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 5};
 #define N_RBUCKETS (sizeof render_buckets / sizeof render_buckets[0])
+static const double http_buckets[] = {0.001, 0.005, 0.01, 0.025, 0.05, 0.1,
+                                      0.25,  0.5,   1,    2.5,   5,    10};
+#define N_HBUCKETS         (sizeof http_buckets / sizeof http_buckets[0])
+#define METRICS_MAX_ROUTES 64
+
+typedef struct duration_series {
+  const char *route;
+  unsigned long long bucket[N_HBUCKETS], n;
+  double sum;
+} duration_series;
 
 typedef struct http_series {
   const char *method;
@@ -37,11 +53,18 @@ struct metrics {
   unsigned long long render_hits, render_misses, render_refused;
   unsigned long long render_bucket[N_RBUCKETS];
   double render_sum;
+  int n_dur;
+  duration_series dur[METRICS_MAX_ROUTES];
+  double start_unix_s; /* process_start_time_seconds: when the metrics (the server) began */
 };
 
 metrics *metrics_create(void) {
   metrics *m = calloc(1, sizeof *m);
-  if (m) pthread_mutex_init(&m->mu, NULL);
+  if (!m) return NULL;
+  pthread_mutex_init(&m->mu, NULL);
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  m->start_unix_s = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
   return m;
 }
 
@@ -60,6 +83,22 @@ void metrics_http(metrics *m, const char *method, const char *route, int code) {
   if (i == m->n_http && m->n_http < METRICS_MAX_SERIES)
     m->http[m->n_http++] = (http_series){method, route, code, 0};
   if (i < m->n_http) m->http[i].n++;
+  pthread_mutex_unlock(&m->mu);
+}
+
+void metrics_http_duration(metrics *m, const char *route, double seconds) {
+  pthread_mutex_lock(&m->mu);
+  int i = 0;
+  while (i < m->n_dur && m->dur[i].route != route && strcmp(m->dur[i].route, route) != 0)
+    i++;
+  if (i == m->n_dur && m->n_dur < METRICS_MAX_ROUTES) m->dur[m->n_dur++].route = route;
+  if (i < m->n_dur) {
+    duration_series *d = &m->dur[i];
+    for (size_t k = 0; k < N_HBUCKETS; k++)
+      d->bucket[k] += seconds <= http_buckets[k];
+    d->n++;
+    d->sum += seconds;
+  }
   pthread_mutex_unlock(&m->mu);
 }
 
@@ -126,8 +165,57 @@ static void sb_printf(sbuf *b, const char *fmt, ...) {
   }
 }
 
+/* The process's own figures from /proc (Linux): resident and virtual memory, CPU time,
+ * open descriptors and their limit, in the Prometheus client libraries' names. */
+static void process_metrics(sbuf *b, double start_unix_s) {
+  long page = sysconf(_SC_PAGESIZE);
+  unsigned long long vm = 0, rss = 0;
+  FILE *f = fopen("/proc/self/statm", "r");
+  if (f) {
+    if (fscanf(f, "%llu %llu", &vm, &rss) != 2) vm = rss = 0;
+    fclose(f);
+  }
+  struct rusage ru;
+  double cpu = 0;
+  if (getrusage(RUSAGE_SELF, &ru) == 0)
+    cpu = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+          (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+  int fds = 0;
+  DIR *d = opendir("/proc/self/fd");
+  if (d) {
+    struct dirent *e;
+    while ((e = readdir(d)))
+      fds += e->d_name[0] != '.';
+    closedir(d);
+    fds--; /* the directory's own descriptor */
+  }
+  struct rlimit rl;
+  double maxfds = getrlimit(RLIMIT_NOFILE, &rl) == 0 ? (double)rl.rlim_cur : 0;
+  sb_printf(b,
+            "# HELP process_resident_memory_bytes Resident memory size in bytes.\n"
+            "# TYPE process_resident_memory_bytes gauge\nprocess_resident_memory_bytes %llu\n"
+            "# HELP process_virtual_memory_bytes Virtual memory size in bytes.\n"
+            "# TYPE process_virtual_memory_bytes gauge\nprocess_virtual_memory_bytes %llu\n"
+            "# HELP process_cpu_seconds_total User and system CPU time spent in seconds.\n"
+            "# TYPE process_cpu_seconds_total counter\nprocess_cpu_seconds_total %.6f\n"
+            "# HELP process_open_fds Number of open file descriptors.\n"
+            "# TYPE process_open_fds gauge\nprocess_open_fds %d\n"
+            "# HELP process_max_fds Maximum number of open file descriptors.\n"
+            "# TYPE process_max_fds gauge\nprocess_max_fds %.0f\n"
+            "# HELP process_start_time_seconds Start time of the process since unix epoch in "
+            "seconds.\n# TYPE process_start_time_seconds gauge\nprocess_start_time_seconds "
+            "%.3f\n",
+            rss * (unsigned long long)page, vm * (unsigned long long)page, cpu, fds, maxfds,
+            start_unix_s);
+  sb_printf(b,
+            "# HELP aerotether_build_info The running build (value 1).\n"
+            "# TYPE aerotether_build_info gauge\naerotether_build_info{version=\"%s\"} 1\n",
+            api_version());
+}
+
 char *metrics_render(metrics *m, const metrics_gauges *g, size_t *len) {
   sbuf b = {0};
+  process_metrics(&b, m->start_unix_s);
   sb_printf(&b,
             "# HELP aerotether_runs Runs in the store by state.\n# TYPE aerotether_runs gauge\n");
   for (int k = 0; k < RUN_STATE_COUNT; k++)
@@ -203,6 +291,23 @@ char *metrics_render(metrics *m, const metrics_gauges *g, size_t *len) {
   for (int i = 0; i < m->n_http; i++)
     sb_printf(&b, "aerotether_http_requests_total{method=\"%s\",route=\"%s\",code=\"%d\"} %llu\n",
               m->http[i].method, m->http[i].route, m->http[i].code, m->http[i].n);
+  sb_printf(&b, "# HELP aerotether_http_request_duration_seconds Time from a request's "
+                "headers to its response being queued (streams: to their first byte), by "
+                "route.\n# TYPE aerotether_http_request_duration_seconds histogram\n");
+  for (int i = 0; i < m->n_dur; i++) {
+    const duration_series *d = &m->dur[i];
+    for (size_t k = 0; k < N_HBUCKETS; k++)
+      sb_printf(&b,
+                "aerotether_http_request_duration_seconds_bucket{route=\"%s\",le=\"%g\"} %llu\n",
+                d->route, http_buckets[k], d->bucket[k]);
+    sb_printf(&b,
+              "aerotether_http_request_duration_seconds_bucket{route=\"%s\",le=\"+Inf\"} %llu\n",
+              d->route, d->n);
+    sb_printf(&b, "aerotether_http_request_duration_seconds_sum{route=\"%s\"} %.6f\n", d->route,
+              d->sum);
+    sb_printf(&b, "aerotether_http_request_duration_seconds_count{route=\"%s\"} %llu\n", d->route,
+              d->n);
+  }
   sb_printf(&b, "# HELP aerotether_http_problems_total Error responses by problem type.\n"
                 "# TYPE aerotether_http_problems_total counter\n");
   for (int i = 0; i < m->n_problem; i++)

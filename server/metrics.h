@@ -18,6 +18,9 @@ void metrics_free(metrics *m);
 
 /* One HTTP response: method and route are static strings ("GET", "/v1/runs/{id}"). */
 void metrics_http(metrics *m, const char *method, const char *route, int code);
+/* The time from a request's first byte of headers being handled to its response being
+ * queued (s), by route template (static string). */
+void metrics_http_duration(metrics *m, const char *route, double seconds);
 /* One problem+json error: slug is static ("validation", "not-found", ...). */
 void metrics_problem(metrics *m, const char *slug);
 /* One run leaving the running state, with its wall time (s). */

@@ -6,6 +6,8 @@
 #include "tests/support.h"
 
 #include <sqlite3.h>
+#include <stdint.h>
+#include <zlib.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -338,7 +340,11 @@ static void test_unknown_query_parameters(void **state) {
                                      "/v1/runs/{id}/scenario",
                                      "/v1/runs/{id}/spectrum",
                                      "/v1/runs/{id}/trajectory",
-                                     "/v1/runs/{id}/render/system.png"};
+                                     "/v1/runs/{id}/render/system.png",
+                                     "/v1/runs/{id}/channels",
+                                     "/v1/runs/{id}/report",
+                                     "/v1/runs/{id}/bundle.zip",
+                                     "/v1/batches"};
   for (size_t i = 0; i < sizeof gets / sizeof gets[0]; i++) {
     char p[256], q[300];
     subst(p, sizeof p, gets[i], id);
@@ -633,6 +639,216 @@ static void test_channels_and_degrees(void **state) {
   resp_free(&r);
 }
 
+/* ---- zip archives, read back with zlib (the central directory, each entry inflated) ---- */
+
+static unsigned rd16(const unsigned char *p) {
+  return (unsigned)p[0] | (unsigned)p[1] << 8;
+}
+static unsigned long rd32(const unsigned char *p) {
+  return (unsigned long)rd16(p) | (unsigned long)rd16(p + 2) << 16;
+}
+
+typedef struct zentry {
+  char name[64];
+  unsigned char *data;
+  size_t len;
+} zentry;
+
+/* Every entry of the archive z (n bytes), checked: CRC and sizes as the central directory
+ * says. Returns the count. */
+static int unzip_all(const unsigned char *z, size_t n, zentry *out, int max) {
+  assert_true(n >= 22);
+  const unsigned char *e = z + n - 22;
+  assert_int_equal(rd32(e), 0x06054b50);
+  int count = (int)rd16(e + 10);
+  const unsigned char *c = z + rd32(e + 16);
+  assert_true(count <= max);
+  for (int i = 0; i < count; i++) {
+    assert_int_equal(rd32(c), 0x02014b50);
+    unsigned long crc = rd32(c + 16), csize = rd32(c + 20), usize = rd32(c + 24);
+    unsigned nl = rd16(c + 28), xl = rd16(c + 30), cl = rd16(c + 32);
+    unsigned long off = rd32(c + 42);
+    snprintf(out[i].name, sizeof out[i].name, "%.*s", (int)nl, (const char *)c + 46);
+    const unsigned char *l = z + off;
+    assert_int_equal(rd32(l), 0x04034b50);
+    assert_int_equal(rd16(l + 8), 8); /* deflate */
+    const unsigned char *data = l + 30 + rd16(l + 26) + rd16(l + 28);
+    out[i].data = malloc(usize + 1);
+    out[i].len = usize;
+    z_stream zs = {0};
+    assert_int_equal(inflateInit2(&zs, -15), Z_OK);
+    zs.next_in = (unsigned char *)(uintptr_t)data;
+    zs.avail_in = (uInt)csize;
+    zs.next_out = out[i].data;
+    zs.avail_out = (uInt)usize + 1;
+    assert_int_equal(inflate(&zs, Z_FINISH), Z_STREAM_END);
+    assert_int_equal(zs.total_out, usize);
+    inflateEnd(&zs);
+    assert_int_equal(crc32(0, out[i].data, (uInt)usize), crc);
+    /* the data descriptor after the data repeats them */
+    const unsigned char *d = data + csize;
+    assert_int_equal(rd32(d), 0x08074b50);
+    assert_int_equal(rd32(d + 4), crc);
+    assert_int_equal(rd32(d + 12), usize);
+    c += 46 + nl + xl + cl;
+  }
+  return count;
+}
+
+static const zentry *zfind(const zentry *z, int n, const char *name) {
+  for (int i = 0; i < n; i++)
+    if (strcmp(z[i].name, name) == 0) return &z[i];
+  return NULL;
+}
+
+/* The PNG data URIs of a report, in order (pointers into html, NUL-cut). */
+static int report_images(char *html, char **img, int max) {
+  int n = 0;
+  for (char *p = html; n < max && (p = strstr(p, "src=\"data:image/png;base64,"));) {
+    p += 27;
+    img[n++] = p;
+    char *q = strchr(p, '"');
+    assert_non_null(q);
+    *q = 0;
+    p = q + 1;
+  }
+  return n;
+}
+
+/* The report page and the bundle: self-contained, the run's figures and pictures; the
+ * bundle's files are the run's (the trajectory byte for byte); `run --report` writes the
+ * same pictures. Then /metrics' process metrics, build_info and request durations. */
+static void test_report_bundle_metrics(void **state) {
+  fixture *f = *state;
+  char *text = slurp("api/examples/drao-flight1.json");
+  cJSON *sc = cJSON_Parse(text);
+  free(text);
+  cJSON_ReplaceItemInObject(cJSON_GetObjectItem(sc, "simulation"), "duration_s",
+                            cJSON_CreateNumber(10));
+  char *body = cJSON_PrintUnformatted(sc);
+  cJSON_Delete(sc);
+  resp r = post("/v1/runs?label=review:design-1&note=for%20the%20report", body);
+  assert_int_equal(r.code, 202);
+  cJSON *o = json(&r);
+  char id[40];
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  assert_true(wait_status(id, "succeeded", 300) >= 0);
+  char path[200];
+  snprintf(path, sizeof path, "/v1/runs/%s/render/system.png?width=320&height=180", id);
+  r = get(path);
+  int gl = r.code == 200;
+  resp_free(&r);
+  snprintf(path, sizeof path, "/v1/runs/%s/report", id);
+  r = get(path);
+  assert_int_equal(r.code, 200);
+  char ct[96], disp[200];
+  assert_int_equal(resp_header(&r, "Content-Type", ct, sizeof ct), 0);
+  assert_string_equal(ct, "text/html; charset=utf-8");
+  assert_int_equal(resp_header(&r, "Content-Disposition", disp, sizeof disp), 0);
+  assert_non_null(strstr(disp, "drao-flight1-"));
+  snprintf(path, sizeof path, "/v1/runs/%s/result", id);
+  resp rr = get(path);
+  cJSON *res = json(&rr);
+  resp_free(&rr);
+  const char *hash = jstr(cJSON_GetObjectItem(res, "provenance"), "scenario_hash");
+  assert_non_null(strstr(r.body, hash));
+  assert_non_null(strstr(r.body, id));
+  assert_non_null(strstr(r.body, "design-1"));
+  assert_non_null(strstr(r.body, "for the report"));
+  assert_non_null(strstr(r.body, "Key figures"));
+  assert_non_null(strstr(r.body, "leash max tension"));
+  assert_non_null(strstr(r.body, "Scenario (as submitted)"));
+  assert_null(strstr(r.body, "<script"));    /* nothing to run */
+  assert_null(strstr(r.body, "src=\"http")); /* nothing fetched */
+  char *img[16];
+  char *page = strdup(r.body);
+  int ni = report_images(page, img, 16);
+  print_message("    report: %zu bytes, %d images (GL %s)\n", r.len, ni, gl ? "yes" : "no");
+  assert_true(ni >= (gl ? 4 : 0) + 4); /* the views, then 4 lines + the height */
+  resp_free(&r);
+
+  /* the bundle */
+  snprintf(path, sizeof path, "/v1/runs/%s/bundle.zip", id);
+  r = get(path);
+  assert_int_equal(r.code, 200);
+  assert_int_equal(resp_header(&r, "Content-Type", ct, sizeof ct), 0);
+  assert_string_equal(ct, "application/zip");
+  zentry z[16];
+  int nz = unzip_all((const unsigned char *)r.body, r.len, z, 16);
+  const zentry *traj = zfind(z, nz, "trajectory.csv");
+  assert_non_null(traj);
+  char csv[200];
+  snprintf(csv, sizeof csv, "%s/runs/%s.csv", f->dir, id);
+  char *file = slurp(csv);
+  assert_int_equal(traj->len, strlen(file));
+  assert_memory_equal(traj->data, file, traj->len);
+  free(file);
+  const zentry *scz = zfind(z, nz, "scenario.json");
+  assert_non_null(scz);
+  assert_int_equal(scz->len, strlen(body));
+  assert_memory_equal(scz->data, body, scz->len);
+  assert_non_null(zfind(z, nz, "result.json"));
+  assert_non_null(zfind(z, nz, "run.json"));
+  assert_non_null(zfind(z, nz, "report.html"));
+  if (gl) {
+    const zentry *png = zfind(z, nz, "attitude.png");
+    assert_non_null(png);
+    assert_memory_equal(png->data, "\x89PNG", 4);
+  }
+  for (int i = 0; i < nz; i++)
+    free(z[i].data);
+  resp_free(&r);
+
+  /* `aerotether run --report` draws the same pictures */
+  const char *bin = getenv("AEROTETHER_BIN");
+  char dir[64] = "/tmp/aerotether-rep-XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char scp[128], cmd[600];
+  snprintf(scp, sizeof scp, "%s/in.json", dir);
+  FILE *sf = fopen(scp, "w");
+  fputs(body, sf);
+  fclose(sf);
+  snprintf(cmd, sizeof cmd, "%s run %s --out %s/out --report %s/r.html --quiet",
+           bin ? bin : "build/aerotether", scp, dir, dir);
+  assert_int_equal(system(cmd), 0);
+  char rp[128];
+  snprintf(rp, sizeof rp, "%s/r.html", dir);
+  char *cli = slurp(rp);
+  char *cimg[16];
+  int nc = report_images(cli, cimg, 16);
+  assert_int_equal(nc, ni);
+  for (int i = 0; i < nc; i++)
+    assert_string_equal(cimg[i], img[i]);
+  free(cli);
+  free(page);
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  assert_int_equal(system(cmd), 0);
+
+  /* /metrics: process, build and request-duration series */
+  r = get("/metrics");
+  assert_int_equal(r.code, 200);
+  const char *want[] = {"process_resident_memory_bytes ",
+                        "process_cpu_seconds_total ",
+                        "process_open_fds ",
+                        "process_max_fds ",
+                        "process_start_time_seconds ",
+                        "aerotether_build_info{version=\"",
+                        "aerotether_http_request_duration_seconds_bucket{route=\"/v1/runs/{id}/"
+                        "report\",le=\"+Inf\"} 1",
+                        "aerotether_http_request_duration_seconds_count{route=\"/v1/runs\"} 1"};
+  for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
+    if (!strstr(r.body, want[i])) print_error("missing: %s\n", want[i]);
+    assert_non_null(strstr(r.body, want[i]));
+  }
+  const char *rss = strstr(r.body, "\nprocess_resident_memory_bytes ");
+  assert_true(strtod(rss + 31, NULL) > 1e6);
+  resp_free(&r);
+  cJSON_Delete(res);
+  free(body);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_labels_at_submission_and_filters, setup, teardown),
@@ -641,6 +857,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_unknown_query_parameters, setup, teardown),
       cmocka_unit_test_setup_teardown(test_validate_warnings, setup, teardown),
       cmocka_unit_test_setup_teardown(test_channels_and_degrees, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_report_bundle_metrics, setup, teardown),
       cmocka_unit_test(test_store_adds_label_columns),
       cmocka_unit_test(test_parse_time_and_tokens),
   };

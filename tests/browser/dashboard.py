@@ -363,6 +363,75 @@ def rerun(p, base, rid, shots):
         p.screenshot(os.path.join(shots, "dashboard-compare.png"))
 
 
+def in_place(p):
+    """New samples update the uPlot in place (the 2 s refresh of a running run): no rebuild,
+    and a zoom survives the update."""
+    builds = p.js("+document.getElementById('plot').dataset.builds")
+    p.js("drawPlot(false)")
+    p.wait("+document.getElementById('plot').dataset.updates >= 1", "an in-place update", 10)
+    drag(p, 0.3, 0.6)
+    x0, x1 = p.js("[plot.u.scales.x.min, plot.u.scales.x.max]")
+    p.js("drawPlot(false)")
+    p.wait("+document.getElementById('plot').dataset.updates >= 2", "a second in-place update", 10)
+    y0, y1 = p.js("[plot.u.scales.x.min, plot.u.scales.x.max]")
+    after = p.js("+document.getElementById('plot').dataset.builds")
+    assert after == builds, f"the plot was rebuilt ({builds} -> {after} builds)"
+    assert abs(y0 - x0) < 1e-9 and abs(y1 - x1) < 1e-9, f"zoom lost: {x0}-{x1} -> {y0}-{y1}"
+    p.js("document.getElementById('zoom-reset').click()")
+    print(f"in-place update: {after} build(s), zoom {x0:.1f}-{x1:.1f} s kept")
+
+
+def labels_filter_validate(p, base, rid, shots):
+    """Labels in the list and the filter, editing them (PATCH), validate warnings before a run."""
+    run = json.loads(urllib.request.urlopen(f"{base}/v1/runs/{rid}").read())
+    assert run["labels"] == {"site": "browser", "case": "lar"}, run["labels"]
+    assert run["note"] == "first run", run["note"]
+    chips = p.js(f"document.querySelector('#runs li[data-id=\"{rid}\"] .chips').textContent")
+    assert "site=browser" in chips and "case=lar" in chips, chips
+    total = p.js("document.querySelectorAll('#runs li[data-id]').length")
+    p.js("(() => { const f = document.getElementById('runfilter'); f.value = 'site:browser';"
+         " f.dispatchEvent(new Event('input')); })()")
+    p.wait("document.querySelectorAll('#runs li[data-id]').length === 1", "the label filter", 10)
+    if shots:
+        p.screenshot(os.path.join(shots, "dashboard-labels.png"))
+    p.js("(() => { const f = document.getElementById('runfilter'); f.value = 'nosuchlabel:x';"
+         " f.dispatchEvent(new Event('input')); })()")
+    p.wait("!!document.querySelector('#runs li.empty')", "no run for another label", 10)
+    p.js("(() => { const f = document.getElementById('runfilter'); f.value = '';"
+         " f.dispatchEvent(new Event('input')); })()")
+    p.wait(f"document.querySelectorAll('#runs li[data-id]').length === {total}", "every run again", 10)
+    # edit the labels of the first run: PATCH
+    p.js(f"select({json.dumps(rid)})")
+    p.wait("!!document.getElementById('d-labin')", "the label editor", 10)
+    p.js("document.getElementById('d-meta').open = true")
+    p.js("document.getElementById('d-labin').value = 'site:browser reviewed:yes'")
+    p.js("document.getElementById('d-notein').value = 'checked in the browser'")
+    p.js("document.getElementById('d-save').click()")
+    p.wait("document.getElementById('d-labels').textContent.includes('reviewed=yes')", "the saved labels", 10)
+    run = json.loads(urllib.request.urlopen(f"{base}/v1/runs/{rid}").read())
+    assert run["labels"] == {"site": "browser", "reviewed": "yes"}, run["labels"]
+    assert run["note"] == "checked in the browser", run["note"]
+    assert p.js("!!document.querySelector('#d-report[href$=\"/report\"]')"), "no report link"
+    # validate warnings, shown before any run starts
+    with open("api/examples/lar-spherical.json") as f:
+        doc = json.load(f)
+    doc["simulation"]["dt_s"] = 0.05
+    doc["simulation"]["initial"] = "as_given"
+    p.js("(() => { const t = document.getElementById('scenario'); t.value = %s;"
+         " t.dispatchEvent(new Event('input')); })()" % json.dumps(json.dumps(doc, indent=2)))
+    n_before = p.js("document.querySelectorAll('#runs li[data-id]').length")
+    p.js("document.getElementById('validate').click()")
+    p.wait("!document.getElementById('vwarn').hidden", "the validate warnings", 10)
+    w = p.js("document.getElementById('vwarn').textContent")
+    assert "dt-above-estimate" in w and "slack-at-start" in w, w
+    assert p.js("document.querySelectorAll('#runs li[data-id]').length") == n_before, "validate ran it"
+    print(f"validate warnings: {w.strip()[:160]}")
+    if shots:
+        p.screenshot(os.path.join(shots, "dashboard-validate-warnings.png"))
+    p.js("(() => { const t = document.getElementById('scenario'); t.value = '';"
+         " t.dispatchEvent(new Event('input')); })()")
+
+
 FAIL_SCENARIO = {
     "name": "diverges",
     "points": [{"name": "ground", "kind": "fixed", "position_m": [0, 0, 0]},
@@ -424,9 +493,13 @@ def main():
         if shots:
             p.screenshot(os.path.join(shots, "dashboard-start.png"))
 
+        p.js("document.getElementById('newlabels').value = 'site:browser case:lar'")
+        p.js("document.getElementById('newnote').value = 'first run'")
         p.js("document.getElementById('submit').click()")
         rid = p.wait("(document.querySelector('#runs li.sel') || {}).dataset?.id",
                      "the submitted run selected in the list")
+        p.js("document.getElementById('newlabels').value = ''")
+        p.js("document.getElementById('newnote').value = ''")
         print(f"submitted run {rid}")
         p.wait("!!document.querySelector('#fig-system img')", "a first rendered view", 30)
         if shots and p.js("document.getElementById('d-status').textContent") == "running":
@@ -453,7 +526,9 @@ def main():
         if shots:
             p.screenshot(os.path.join(shots, "dashboard-finished.png"))
         results(p, base, rid, shots)
+        in_place(p)
         rerun(p, base, rid, shots)
+        labels_filter_validate(p, base, rid, shots)
         failures(p, shots)
         analyses(p, shots)
         print(f"dashboard browser test passed in {time.time() - t_start:.1f} s")
