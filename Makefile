@@ -55,7 +55,7 @@ TEST_SRC   := $(wildcard tests/test_*.c)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
-.PHONY: all test asan tsan tsan-run chaos bench bench-instr serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos bench bench-instr bench-turb serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -146,8 +146,18 @@ $(BUILD)/bench_speed: $(BUILD)/tests/bench/bench_speed.o $(BUILD)/tests/models.o
                       $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
+$(BUILD)/bench_turb: $(BUILD)/tests/bench/bench_turb.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
 $(BUILD)/bench_batch: $(BUILD)/tests/bench/bench_batch.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
+# callgrind instructions per simulated second of the LAR turbulent example, with and without
+# the turbulence (load-independent; needs valgrind)
+bench-turb: deps
+	@sh tools/deps.sh /usr/bin/valgrind:valgrind
+	@$(MAKE) --no-print-directory $(BUILD)/bench_turb
+	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto
 
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
 bench-instr: deps

@@ -183,20 +183,32 @@ const sim_turbulence_type *sim_turbulence_type_by_name(const char *name) {
 
 #define N_GROUPS 3
 static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
-#define TABLE_RES     0.3       /* Omega_max dxi of a group's table (rad) */
-#define TABLE_QUANT   2.0       /* narrowest band of a group / wavenumber quantum */
-#define TABLE_MAX     (1 << 18) /* entries per level and group, at most */
-#define LEVEL_TOL     0.01      /* rms relative amplitude error of the level interpolation */
-#define LEVEL_MAX     32
-#define LEVEL_SAMPLES 96
-#define ROW           8    /* doubles per height row */
-#define WIND_DT_MIN   1e-4 /* bounds of the cached path's wind time step (s) */
-#define WIND_DT_MAX   0.05
+#define TABLE_RES       0.3       /* Omega_max dxi of a group's table (rad) */
+#define TABLE_QUANT     2.0       /* narrowest band of a group / wavenumber quantum */
+#define TABLE_MAX       (1 << 18) /* entries per level and group, at most */
+#define LEVEL_TOL       0.01      /* rms relative amplitude error of the level interpolation */
+#define LEVEL_MAX       32
+#define LEVEL_SAMPLES   96
+#define ROW             8    /* doubles per height row */
+#define WIND_DT_MIN     1e-4 /* bounds of the cached path's wind time step (s) */
+#define WIND_DT_MAX     0.05
+#define WINDOW_TOL      0.002 /* rms error of the cached path's time interpolation / rms gust */
+#define WINDOW_TURN_MAX 1.5   /* the fastest line turns by at most this in one wind step (rad) */
+#define WINDOW_HEIGHTS  9 /* heights (geometric over the levels' range) the bound is checked at */
 #define CACHE_MOVE                                                                                 \
-  0.1                /* a node further than CACHE_MOVE / Omega_max from where its                  \
-                        cache was filled is re-evaluated (rad) */
-#define CACHE_NODE 9 /* doubles per node: position, gust at t_k, gust at t_k+1 */
-#define CACHE_HEAD 2
+  0.1 /* a node further than CACHE_MOVE / Omega_max from where its                                 \
+         cache was filled is re-evaluated (rad) */
+#define CACHE_DZ                                                                                   \
+  0.25 /* a node that has moved further than this vertically from where its cache was              \
+          filled is re-evaluated (m): half a height row */
+#define CACHE_MARGIN                                                                               \
+  0.25 /* how far outside its window (in windows) a node's shifted time may read by                \
+          linear extrapolation (-) */
+#define CACHE_C_MIN 0.1 /* below this convection speed the field is treated as fixed (m/s) */
+/* doubles per node: the window's line (value, slope: 3 + 3, read at every call), and the
+ * point the node's window was filled at (P_N = 20, read once per window) */
+#define CACHE_NODE 26
+#define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
 enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE };
 
 typedef struct gust_group {
@@ -636,16 +648,38 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
     row[R_SHAPE] = sim_wind_profile_shape(w, z);
   }
 
-  /* wind time step of the cached path: the fastest line, Omega_max c_max, moves by at most
-   * TABLE_RES rad per step, the same bound as the xi tables */
+  /* wind time step of the cached path (docs/model.md 13.7): the rms error of linear
+   * interpolation in time, over the gust's rms, is at most WINDOW_TOL at every height and
+   * for every component, and no line turns by more than WINDOW_TURN_MAX in one step */
   if (g->n_groups) {
-    double om_max = 0.0, c_max = 0.0;
+    double om_max = 0.0, c_max = 0.0, worst = 0.0;
     for (int j = 0; j < 3; j++)
       for (int i = 0; i < g->n_lines[j]; i++)
         om_max = fmax(om_max, g->lines[j][i].omega);
     for (int r = 0; r < g->nz; r++)
       c_max = fmax(c_max, g->rows[ROW * (size_t)r + R_C]);
-    double dtw = c_max > 0.0 ? TABLE_RES / (om_max * c_max) : WIND_DT_MAX;
+    for (int h = 0; h < WINDOW_HEIGHTS; h++) {
+      double z = g->lev_h1 > g->lev_h0 * 1.0001
+                     ? g->lev_h0 * pow(g->lev_h1 / g->lev_h0, (double)h / (WINDOW_HEIGHTS - 1))
+                     : g->lev_h0;
+      double u = sim_wind_mean_speed(w, z), cz = td->convection_m_s >= 0.0 ? td->convection_m_s : u;
+      for (int j = 0; j < 3; j++) {
+        double s2 = 0.0, s4 = 0.0;
+        for (int i = 0; i < g->n_lines[j]; i++) {
+          const gust_line *L = &g->lines[j][i];
+          double a2 = type->line_amp2(td, w, j, z, L->omega, L->lo, L->hi);
+          double om2 = L->omega * L->omega;
+          s2 += a2;
+          s4 += a2 * om2 * om2;
+        }
+        /* a line A cos(phi + theta s) on s in [0, 1], theta = Omega c dt_w, linearly
+         * interpolated: rms error A theta^2 / sqrt(240) against its rms A / sqrt(2) */
+        if (s2 > 0.0) worst = fmax(worst, cz * cz * sqrt(s4 / (120.0 * s2)));
+      }
+    }
+    double dtw = worst > 0.0 ? sqrt(WINDOW_TOL / worst) : WIND_DT_MAX;
+    if (c_max > 0.0 && dtw * om_max * c_max > WINDOW_TURN_MAX)
+      dtw = WINDOW_TURN_MAX / (om_max * c_max);
     g->dtw = dtw < WIND_DT_MIN ? WIND_DT_MIN : (dtw > WIND_DT_MAX ? WIND_DT_MAX : dtw);
     g->inv_dtw = 1.0 / g->dtw;
     g->cache_move = CACHE_MOVE / om_max;
@@ -775,34 +809,65 @@ static void deterministic(const sim_gust *g, double t, double xp, double shape, 
   }
 }
 
-/* Turbulence at a point, inertial (m/s), the table path. 4 floats per entry (u, v, w, 0)
- * so the interpolation runs on whole vectors. Returns the row index and weight. */
-__attribute__((always_inline)) static inline void turbulence(const sim_gust *g, double t,
-                                                             const double *p, double out[3],
-                                                             double *xp_out, double *shape_out) {
+/* What the table path needs of a point besides the time: its along-wind coordinate, the
+ * height row's convection speed and sigmas, and its amplitude level (index and weight). */
+typedef struct gust_point {
+  double xp;         /* along-wind coordinate x' (m) */
+  double c;          /* convection speed at the point's height (m/s) */
+  double su, sv, sw; /* sigma of u, v, w at the point's height (m/s) */
+  double shape;      /* mean-wind profile shape at the height (-) */
+  int l;             /* amplitude level (lower of the pair) */
+  float wl;          /* weight of the upper level */
+} gust_point;
+
+__attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
+                                                           gust_point *q) {
   double s = (p[2] - g->z0) * g->inv_dz;
   if (!(s > 0.0)) s = 0.0; /* also catches NaN */
   if (s > g->smax) s = g->smax;
   int i = (int)s;
   double w = s - i;
   const double *r0 = g->rows + ROW * (size_t)i, *r1 = r0 + ROW;
-  const double dx = g->dir[0], dy = g->dir[1];
-  double xp = p[0] * dx + p[1] * dy;
+  q->xp = p[0] * g->dir[0] + p[1] * g->dir[1];
+  q->c = r0[R_C] + w * (r1[R_C] - r0[R_C]);
+  q->su = r0[R_SU] + w * (r1[R_SU] - r0[R_SU]);
+  q->sv = r0[R_SV] + w * (r1[R_SV] - r0[R_SV]);
+  q->sw = r0[R_SW] + w * (r1[R_SW] - r0[R_SW]);
+  q->shape = r0[R_SHAPE] + w * (r1[R_SHAPE] - r0[R_SHAPE]);
+  const int K = g->n_lev;
+  q->l = 0;
+  q->wl = 0.0f;
+  if (K > 1) {
+    double lam = r0[R_LAM] + w * (r1[R_LAM] - r0[R_LAM]);
+    int l = (int)lam;
+    if (l > K - 2) l = K - 2;
+    q->l = l;
+    q->wl = (float)(lam - l);
+  }
+}
+
+/* Four floats as one value (GCC/Clang vector extension: SSE on x86-64, NEON on arm64,
+ * scalar code elsewhere); the tables' entries are (u, v, w, 0). Element-wise arithmetic
+ * in the same order as the scalar loops it replaces, so the results are the same. */
+typedef float v4f __attribute__((vector_size(16)));
+static inline v4f v4f_load(const float *p) {
+  v4f v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
+
+/* Turbulence at a set-up point at time t, inertial (m/s), the table path. 4 floats per
+ * entry (u, v, w, 0) so the interpolation runs on whole vectors. */
+__attribute__((always_inline)) static inline void field_at(const sim_gust *g, const gust_point *q,
+                                                           double t, double out[3]) {
   double gu = 0.0, gv = 0.0, gw = 0.0;
   const int ng = g->n_groups;
   if (ng) {
-    double c = r0[R_C] + w * (r1[R_C] - r0[R_C]);
-    double xi = xp - c * t;
+    double xi = q->xp - q->c * t;
     const int K = g->n_lev;
-    int l = 0;
-    float wl = 0.0f;
-    if (K > 1) {
-      double lam = r0[R_LAM] + w * (r1[R_LAM] - r0[R_LAM]);
-      l = (int)lam;
-      if (l > K - 2) l = K - 2;
-      wl = (float)(lam - l);
-    }
-    float acc[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    const int l = q->l;
+    const float wl = q->wl;
+    v4f acc = {0.0f, 0.0f, 0.0f, 0.0f};
     for (int k = 0; k < ng; k++) {
       const gust_group *G = &g->grp[k];
       double sx = xi * G->inv_dxi;
@@ -812,34 +877,31 @@ __attribute__((always_inline)) static inline void turbulence(const sim_gust *g, 
       const size_t n4 = 4 * (size_t)G->n;
       const float *a = G->val + (size_t)l * n4;
       const float *a0 = a + 4 * (kk & G->mask), *a1 = a + 4 * ((kk + 1) & G->mask);
-      float v[4];
-      for (int q = 0; q < 4; q++)
-        v[q] = a0[q] + f * (a1[q] - a0[q]);
+      v4f x0 = v4f_load(a0), x1 = v4f_load(a1);
+      v4f v = x0 + f * (x1 - x0);
       if (K > 1) {
-        const float *b0 = a0 + n4, *b1 = a1 + n4;
-        for (int q = 0; q < 4; q++)
-          v[q] += wl * (b0[q] + f * (b1[q] - b0[q]) - v[q]);
+        v4f y0 = v4f_load(a0 + n4), y1 = v4f_load(a1 + n4);
+        v += wl * (y0 + f * (y1 - y0) - v);
       }
-      for (int q = 0; q < 4; q++)
-        acc[q] += v[q];
+      acc += v;
     }
     const double ramp = t < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t) : 1.0;
-    gu = ramp * acc[0] * (r0[R_SU] + w * (r1[R_SU] - r0[R_SU]));
-    gv = ramp * acc[1] * (r0[R_SV] + w * (r1[R_SV] - r0[R_SV]));
-    gw = ramp * acc[2] * (r0[R_SW] + w * (r1[R_SW] - r0[R_SW]));
+    gu = ramp * acc[0] * q->su;
+    gv = ramp * acc[1] * q->sv;
+    gw = ramp * acc[2] * q->sw;
   }
+  const double dx = g->dir[0], dy = g->dir[1];
   out[0] = gu * dx - gv * dy;
   out[1] = gu * dy + gv * dx;
   out[2] = gw;
-  *xp_out = xp;
-  *shape_out = r0[R_SHAPE] + w * (r1[R_SHAPE] - r0[R_SHAPE]);
 }
 
 __attribute__((always_inline)) static inline void perturbation(const sim_gust *g, double t,
                                                                const double *p, double out[3]) {
-  double xp, shape;
-  turbulence(g, t, p, out, &xp, &shape);
-  if (g->n_events || g->ns) deterministic(g, t, xp, shape, out);
+  gust_point q;
+  point_at(g, p, &q);
+  field_at(g, &q, t, out);
+  if (g->n_events || g->ns) deterministic(g, t, q.xp, q.shape, out);
 }
 
 void sim_gust_add(const sim_gust *g, double t, int n, const double *pos, double *air) {
@@ -860,7 +922,7 @@ void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[
 
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes) {
   if (!g || !g->n_groups || n_nodes < 1) return 0;
-  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes;
+  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, value 3n, slope 3n, points 20n */
 }
 
 void sim_gust_cache_reset(double *cache) {
@@ -878,15 +940,82 @@ double sim_gust_wind_dt(const sim_gust *g) {
   return g && g->n_groups ? g->dtw : 0.0;
 }
 
-static void cache_fill(const sim_gust *g, double *c, const double *p, double t0, double t1) {
-  double xp, shape;
-  c[0] = p[0];
-  c[1] = p[1];
-  c[2] = p[2];
-  turbulence(g, t0, p, c + 3, &xp, &shape);
-  turbulence(g, t1, p, c + 6, &xp, &shape);
+/* A node's cached point (doubles): its position (3), the gust there at t_k and t_k+1
+ * (3 + 3), dc/dz at its height (1/s), x' (m), c, sigma u, v, w (m/s), level and its
+ * weight: the gust_point, so that a slide is one field_at without the height look-up;
+ * then the node's position at the previous window change (m) (its velocity). */
+enum {
+  P_POS = 0,
+  P_G0 = 3,
+  P_G1 = 6,
+  P_DCDZ = 9,
+  P_XP,
+  P_C,
+  P_SU,
+  P_SV,
+  P_SW,
+  P_L,
+  P_WL,
+  P_LAST, /* the node's position at the previous window change (3) */
+  P_N = P_LAST + 3
+};
+
+static inline void point_load(const double *c, gust_point *q) {
+  q->xp = c[P_XP];
+  q->c = c[P_C];
+  q->su = c[P_SU];
+  q->sv = c[P_SV];
+  q->sw = c[P_SW];
+  q->shape = 0.0; /* not used by field_at */
+  q->l = (int)c[P_L];
+  q->wl = (float)c[P_WL];
 }
 
+static void cache_fill(const sim_gust *g, double *c, const double *p, double t0, double t1) {
+  gust_point q;
+  point_at(g, p, &q);
+  c[P_POS] = p[0];
+  c[P_POS + 1] = p[1];
+  c[P_POS + 2] = p[2];
+  field_at(g, &q, t0, c + P_G0);
+  field_at(g, &q, t1, c + P_G1);
+  double s = (p[2] - g->z0) * g->inv_dz;
+  if (!(s > 0.0)) s = 0.0;
+  if (s > g->smax) s = g->smax;
+  const double *r0 = g->rows + ROW * (size_t)(int)s;
+  c[P_DCDZ] = (r0[ROW + R_C] - r0[R_C]) * g->inv_dz;
+  c[P_XP] = q.xp;
+  c[P_C] = q.c;
+  c[P_SU] = q.su;
+  c[P_SV] = q.sv;
+  c[P_SW] = q.sw;
+  c[P_L] = q.l;
+  c[P_WL] = q.wl;
+}
+
+/* val[i] += a[i] + w b[i]: the per-call part, over contiguous arrays (vectorised; AVX2
+ * where the CPU has it, as sim/system.c's kernels). */
+__attribute__((target_clones("avx2", "default"))) static void add_line(double *restrict air,
+                                                                       const double *restrict a,
+                                                                       const double *restrict b,
+                                                                       double w, size_t n) {
+  for (size_t i = 0; i < n; i++)
+    air[i] += a[i] + w * b[i];
+}
+
+/* The frozen field (seed 000 eq 17) depends on a point and time only through
+ * xi = x' - c(z) t and, slowly, through z (sigma, scale lengths: metres). A node that
+ * has moved by dx' along the wind and dz up from its cached point therefore sees what
+ * that point sees at the shifted time t* = t + D, D = (c'(z) dz t - dx') / c (first
+ * order in dz, exact in dx'); crosswind motion changes nothing. Once per window and node
+ * (when the window changes) the cache takes D at the node's position and its rate
+ * rho = dD/dt = (c' (v_z t + dz) - v_x') / c from the node's velocity over the last
+ * window, and keeps its point while |dz| <= CACHE_DZ and the shifted window stays
+ * within CACHE_MARGIN; otherwise it re-evaluates at the node. The node's gust in the
+ * window is then a straight line in t (value + w slope, with the shift and its rate
+ * folded in), and every call is one multiply-add per component over contiguous arrays.
+ * With c ~ 0 (a fixed field) the rule is: re-evaluate past cache_move along the wind.
+ * The field is so evaluated about once per window and node at any integration step. */
 void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, const double *pos,
                          double *air) {
   if (!cache || !g->n_groups) {
@@ -897,43 +1026,70 @@ void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, cons
   const double mw = cache[1] > 1.0 ? cache[1] : 1.0;
   const double dtw = mw > 1.0 ? mw * g->dtw : g->dtw, inv_dtw = mw > 1.0 ? 1.0 / dtw : g->inv_dtw;
   double s = t * inv_dtw, kf = floor(s), w = s - kf;
-  double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
-  const double move2 = g->cache_move * g->cache_move;
   const double k_old = cache[0];
-  const int same = k_old == kf, next = k_old == kf - 1.0; /* NaN: neither */
-  cache[0] = kf;
-  for (int k = 0; k < n; k++) {
-    const double *p = pos + 3 * k;
-    double *c = cache + CACHE_HEAD + CACHE_NODE * (size_t)k;
-    double ddx = p[0] - c[0], ddy = p[1] - c[1], ddz = p[2] - c[2];
-    int near = ddx * ddx + ddy * ddy + ddz * ddz <= move2;
-    if (!(same && near)) {
-      if (next && near) { /* slide the window by one wind step at the cached position */
-        double xp, shape;
-        c[3] = c[6];
-        c[4] = c[7];
-        c[5] = c[8];
-        turbulence(g, t1, c, c + 6, &xp, &shape);
+  double *val = cache + CACHE_HEAD, *slope = val + 3 * (size_t)n, *pts = slope + 3 * (size_t)n;
+  if (k_old != kf) { /* a new window (NaN: the first call) */
+    const double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
+    const int next = k_old == kf - 1.0;
+    const double el = t - cache[2]; /* since the last window change (s) */
+    const int moving = next && el > 0.0;
+    const double inv_el = moving ? 1.0 / el : 0.0;
+    const double move = g->cache_move, dx = g->dir[0], dy = g->dir[1];
+    cache[0] = kf;
+    cache[2] = t;
+    for (int k = 0; k < n; k++) {
+      const double *p = pos + 3 * k;
+      double *c = pts + P_N * (size_t)k;
+      /* the node's velocity along the wind and up (m/s) */
+      double vx = 0.0, vz = 0.0;
+      if (moving) {
+        vx = ((p[0] - c[P_LAST]) * dx + (p[1] - c[P_LAST + 1]) * dy) * inv_el;
+        vz = (p[2] - c[P_LAST + 2]) * inv_el;
+      }
+      c[P_LAST] = p[0];
+      c[P_LAST + 1] = p[1];
+      c[P_LAST + 2] = p[2];
+      double off = 0.0, rho = 0.0; /* the shift at window start (windows) and its rate (-) */
+      int ok = 0;
+      if (next) {
+        double dz = p[2] - c[P_POS + 2], dxp = p[0] * dx + p[1] * dy - c[P_XP];
+        if (fabs(dz) <= CACHE_DZ) {
+          if (c[P_C] >= CACHE_C_MIN) {
+            double ic = 1.0 / c[P_C];
+            rho = (c[P_DCDZ] * (vz * t + dz) - vx) * ic;
+            off = (c[P_DCDZ] * dz * t - dxp) * ic * inv_dtw - rho * w;
+            ok = fabs(off) <= CACHE_MARGIN && fabs(off + rho) <= CACHE_MARGIN;
+          } else {
+            ok = fabs(dxp) <= move;
+          }
+        }
+      }
+      if (ok) { /* slide the window by one step at the cached point */
+        gust_point q;
+        point_load(c, &q);
+        c[P_G0] = c[P_G1];
+        c[P_G0 + 1] = c[P_G1 + 1];
+        c[P_G0 + 2] = c[P_G1 + 2];
+        field_at(g, &q, t1, c + P_G1);
       } else {
         cache_fill(g, c, p, t0, t1);
+        rho = c[P_C] >= CACHE_C_MIN ? (c[P_DCDZ] * vz * t - vx) / c[P_C] : 0.0;
+        off = -rho * w;
+      }
+      for (int j = 0; j < 3; j++) {
+        double d = c[P_G1 + j] - c[P_G0 + j];
+        slope[3 * k + j] = (1.0 + rho) * d;
+        val[3 * k + j] = c[P_G0 + j] + off * d;
       }
     }
-    air[3 * k] += c[3] + w * (c[6] - c[3]);
-    air[3 * k + 1] += c[4] + w * (c[7] - c[4]);
-    air[3 * k + 2] += c[5] + w * (c[8] - c[5]);
   }
+  add_line(air, val, slope, w, 3 * (size_t)n);
   if (g->n_events || g->ns)
     for (int k = 0; k < n; k++) {
       double v[3] = {0.0, 0.0, 0.0};
-      const double *p = pos + 3 * k;
-      double zs = (p[2] - g->z0) * g->inv_dz;
-      if (!(zs > 0.0)) zs = 0.0;
-      if (zs > g->smax) zs = g->smax;
-      int i = (int)zs;
-      double wz = zs - i;
-      const double *r0 = g->rows + ROW * (size_t)i, *r1 = r0 + ROW;
-      deterministic(g, t, p[0] * g->dir[0] + p[1] * g->dir[1],
-                    r0[R_SHAPE] + wz * (r1[R_SHAPE] - r0[R_SHAPE]), v);
+      gust_point q;
+      point_at(g, pos + 3 * k, &q);
+      deterministic(g, t, q.xp, q.shape, v);
       air[3 * k] += v[0];
       air[3 * k + 1] += v[1];
       air[3 * k + 2] += v[2];

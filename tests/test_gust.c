@@ -551,9 +551,10 @@ static void test_variant_battery(void **state) {
 }
 
 /* The cached path (wind time step, per-run cache) against the table path, on an RK4
- * call pattern with moving nodes; and one call sequence twice is bit-identical. */
-static void test_cached_path(void **state) {
-  (void)state;
+ * call pattern with moving nodes, from t_start (s) at step dt (s) (the window set to dt
+ * as the run loop does); one call sequence twice is bit-identical. Returns the rms error
+ * over the rms gust. */
+static double cached_error(double dt, double t_start, int steps) {
   sim_wind_def w = vk_wind(12.0);
   sim_gust *g = make(&w, 5);
   enum { NN = 20 };
@@ -562,11 +563,13 @@ static void test_cached_path(void **state) {
   double *c1 = malloc(sizeof(double) * nc), *c2 = malloc(sizeof(double) * nc);
   sim_gust_cache_reset(c1);
   sim_gust_cache_reset(c2);
+  sim_gust_cache_set_step(g, c1, dt);
+  sim_gust_cache_set_step(g, c2, dt);
   double pos[3 * NN], a[3 * NN], b[3 * NN], e[3 * NN], se = 0.0, ss = 0.0;
-  const double dt = 1e-3, h[4] = {0.0, 0.5, 0.5, 1.0};
-  for (int step = 0; step < 20000; step++) {
+  const double h[4] = {0.0, 0.5, 0.5, 1.0};
+  for (int step = 0; step < steps; step++) {
     for (int s = 0; s < 4; s++) {
-      double t = (step + h[s]) * dt;
+      double t = t_start + (step + h[s]) * dt;
       for (int k = 0; k < NN; k++) { /* nodes swinging at up to ~3 m/s */
         pos[3 * k] = -500.0 + 50.0 * k + 2.0 * sin(1.3 * t + k);
         pos[3 * k + 1] = 1.0 * cos(0.7 * t + k);
@@ -586,12 +589,25 @@ static void test_cached_path(void **state) {
     }
   }
   double rel = sqrt(se / ss);
-  print_message("cached path: wind step %.2f ms, rms error / rms gust = %.4f\n",
-                1e3 * sim_gust_wind_dt(g), rel);
-  assert_true(rel < 0.015);
+  print_message("cached path: wind step %.2f ms, dt %.1f ms from t = %.0f s: rms error / rms "
+                "gust = %.4f\n",
+                1e3 * sim_gust_wind_dt(g), 1e3 * dt, t_start, rel);
   free(c1);
   free(c2);
   sim_gust_free(g);
+  return rel;
+}
+
+/* Early (the ramp and small phase shear) and late (t ~ 600 s: the height-dependent
+ * convection has sheared the field, so vertical motion matters most), at 1 ms and at
+ * steps longer than the wind step (the window then covers the step). */
+static void test_cached_path(void **state) {
+  (void)state;
+  assert_true(cached_error(1e-3, 0.0, 20000) < 0.015);
+  assert_true(cached_error(1e-3, 600.0, 5000) < 0.015);
+  assert_true(cached_error(4e-3, 600.0, 2000) < 0.015);
+  assert_true(cached_error(10e-3, 0.0, 2000) < 0.02);
+  assert_true(cached_error(20e-3, 600.0, 1000) < 0.03);
 }
 
 /* Seed 003 §V on the LAR spherical system: equilibrium in calm air, then the wind

@@ -5,8 +5,8 @@
  * dt_s 0.001 and at dt_s "auto", interleaved, 3 repetitions each; prints the load, wall min
  * and median, the real-time factors, their ratio, and E_max, P_max and the leash tension std
  * of the automatic run relative to the 1 ms run (targets: >= 1000x real time; within 1%, 3%,
- * 2%). Then the cost of the turbulence at the automatic step: the same scenario without
- * turbulence, interleaved (target: <= +15%).
+ * 2%). Then the cost of the turbulence at the automatic step and at 1 ms: the same scenario
+ * without turbulence, interleaved (target: <= +15% at any dt).
  */
 #include <math.h>
 #include <stdio.h>
@@ -122,6 +122,13 @@ int main(void) {
   printf("  with %.3f s, without %.3f s (min): turbulence +%.1f%% (min), +%.1f%% (median)\n",
          min3(rt.wall), min3(rn.wall), 100.0 * (min3(rt.wall) / min3(rn.wall) - 1.0),
          100.0 * (med3(rt.wall) / med3(rn.wall) - 1.0));
+  api_scenario *s1n = scenario(1e-3, 0);
+  result r1t, r1n;
+  pair("turbulence cost at dt 1 ms: with vs without (interleaved x3)", s1, s1n, &r1t, &r1n);
+  printf("  with %.3f s, without %.3f s (min): turbulence +%.1f%% (min), +%.1f%% (median)\n",
+         min3(r1t.wall), min3(r1n.wall), 100.0 * (min3(r1t.wall) / min3(r1n.wall) - 1.0),
+         100.0 * (med3(r1t.wall) / med3(r1n.wall) - 1.0));
+  api_scenario_free(s1n);
   api_scenario_free(s1);
   api_scenario_free(sa);
   api_scenario_free(sn);
