@@ -19,7 +19,8 @@ PKGS     := libcjson:libcjson-dev cmocka:libcmocka-dev libmicrohttpd:libmicrohtt
             libpng:libpng-dev freetype2:libfreetype-dev lapacke:liblapacke-dev \
             nettle:nettle-dev zlib:zlib1g-dev
 # Files that must exist (path:Debian package).
-FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core
+FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core \
+            /usr/bin/node:nodejs /usr/bin/npm:npm
 PKG_NAMES := $(foreach p,$(PKGS),$(word 1,$(subst :, ,$(p))))
 
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
@@ -55,6 +56,7 @@ TEST_SRC   := $(wildcard tests/test_*.c)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
+.PHONY: npm-tools
 .PHONY: all test asan tsan tsan-run chaos bench bench-instr bench-turb serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
@@ -97,9 +99,19 @@ $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(BUILD)/tests/mod
                   $(BUILD)/tests/http_client.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
-test: deps
+test: deps npm-tools
 	@$(MAKE) --no-print-directory $(TEST_BIN) $(BIN)
 	@sh tests/run.sh $(BUILD) $(TEST_BIN)
+
+# The OpenAPI checks' tools (tests/test_openapi.c): npm packages pinned by tests/package.json
+# and tests/package-lock.json, installed into tests/node_modules by npm ci when the lock file
+# is newer. Under CI a failed install fails the build; elsewhere the test says it skipped.
+NPM_STAMP := tests/node_modules/.package-lock.json
+npm-tools:
+	@if [ ! -f $(NPM_STAMP) ] || [ tests/package-lock.json -nt $(NPM_STAMP) ]; then \
+	  echo "npm ci (tests/package-lock.json)"; \
+	  (cd tests && npm ci --no-audit --no-fund --loglevel=error) || [ -z "$$CI" ]; \
+	fi
 
 asan:
 	@$(MAKE) --no-print-directory SANITIZER=address,undefined test

@@ -77,6 +77,9 @@ typedef enum {
   R_CHANNELS,
   R_REPORT,
   R_BUNDLE,
+  R_SCHEMA_SCENARIO,
+  R_SCHEMA_DESIGN,
+  R_SCHEMA_BATCH,
   R_BATCH,
   R_COUNT
 } route_kind;
@@ -121,6 +124,7 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_channels(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_report(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_bundle(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_schema(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r);
 
 /* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
@@ -173,6 +177,13 @@ static const route_def routes[R_COUNT] = {
     [R_CHANNELS] = {"/v1/runs/{id}/channels", NULL, h_channels, NULL, NULL, 0, "", ""},
     [R_REPORT] = {"/v1/runs/{id}/report", NULL, h_report, NULL, NULL, 0, "", ""},
     [R_BUNDLE] = {"/v1/runs/{id}/bundle.zip", NULL, h_bundle, NULL, NULL, 0, "", ""},
+    /* the JSON Schemas openapi.json refers to (relative refs: beside /v1/openapi.json) */
+    [R_SCHEMA_SCENARIO] = {"/v1/scenario.schema.json", "/scenario.schema.json", h_schema, NULL,
+                           NULL, 0, "", ""},
+    [R_SCHEMA_DESIGN] = {"/v1/design.schema.json", "/design.schema.json", h_schema, NULL, NULL, 0,
+                         "", ""},
+    [R_SCHEMA_BATCH] = {"/v1/batch.schema.json", "/batch.schema.json", h_schema, NULL, NULL, 0, "",
+                        ""},
     /* the union of the batch routes' parameters (server/batch_http.c) */
     [R_BATCH] = {"/v1/batches...", NULL, h_batch, h_batch, NULL, M_POST,
                  "limit,before,metric,x,y,axis,format", ""},
@@ -1602,6 +1613,16 @@ static enum MHD_Result h_health(server *s, struct MHD_Connection *c, req *r) {
   char ok[160];
   int n = snprintf(ok, sizeof ok, "{\"status\":\"ok\",\"version\":\"%s\"}", api_version());
   return reply_text(s, c, r, MHD_HTTP_OK, "application/json", ok, (size_t)n);
+}
+
+/* GET /v1/{scenario,design,batch}.schema.json: api/'s JSON Schemas */
+static enum MHD_Result h_schema(server *s, struct MHD_Connection *c, req *r) {
+  const char *name = r->route == R_SCHEMA_SCENARIO ? "scenario"
+                     : r->route == R_SCHEMA_DESIGN ? "design"
+                                                   : "batch";
+  char path[4200];
+  snprintf(path, sizeof path, "%s/%s.schema.json", s->api_dir, name);
+  return reply_file(s, c, r, path, "application/schema+json");
 }
 
 static enum MHD_Result h_openapi(server *s, struct MHD_Connection *c, req *r) {

@@ -522,11 +522,14 @@ static void execute(jobs *j, run_task *rt) {
   } else if (rc == 0) {
     cJSON *warnings = cJSON_GetObjectItemCaseSensitive(summary, "warnings");
     cJSON *wi;
-    cJSON_ArrayForEach(wi, warnings) {
-      if (!cJSON_IsString(wi)) continue;
-      cJSON *o = cJSON_CreateObject();
-      cJSON_AddStringToObject(o, "message", wi->valuestring);
-      publish(j, id, "warning", o);
+    cJSON_ArrayForEach(wi,
+                       warnings) { /* {code, message, line, t_first_s, count} as in the result */
+      cJSON *o = cJSON_IsObject(wi) ? cJSON_Duplicate(wi, 1) : cJSON_CreateObject();
+      if (cJSON_IsString(wi)) cJSON_AddStringToObject(o, "message", wi->valuestring);
+      if (cJSON_GetObjectItemCaseSensitive(o, "message"))
+        publish(j, id, "warning", o);
+      else
+        cJSON_Delete(o);
     }
     char *result = cJSON_PrintUnformatted(summary);
     cJSON_Delete(summary);
