@@ -154,5 +154,7 @@ static const api_row material_rows[API_MAT_N] = {
     API_NUM("cd_tangential_ratio", api_material_in, m.cd_tangential_ratio, API_HAS_DEF, 0, 1, 0.02,
             "-"),
     API_NUM("damping_ratio", api_material_in, m.damping_ratio, API_HAS_DEF, 0, 10, 0.017, "-"),
+    /* absent: no strength given; such a line breaks only when it gives its own load */
+    API_NUM("breaking_load_N", api_material_in, m.breaking_load_N, API_LO_OPEN, 0, 1e9, 0, "N"),
 };
 const api_table api_material_table = API_TABLE(material_rows);

@@ -90,6 +90,7 @@ enum {
   API_MAT_CD_NORMAL,
   API_MAT_CD_TANGENTIAL,
   API_MAT_DAMPING,
+  API_MAT_BREAK,
   API_MAT_N
 };
 extern const api_table api_material_table;

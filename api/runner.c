@@ -282,6 +282,28 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
     sim_run_hint(m, &sc->run, w, sizeof w);
     cJSON_AddItemToArray(warnings, warning("dt-above-estimate", w, NULL, NULL, -1, -1));
   }
+  if (m->breakable) { /* sim/break.h: the breaks as run events, each a warning too */
+    cJSON *jev = cJSON_AddArrayToObject(out, "events");
+    for (int i = 0; i < d->n_breaks; i++) {
+      const sim_break_record *b = &d->breaks[i];
+      cJSON *e = cJSON_CreateObject();
+      cJSON_AddStringToObject(e, "type", "break");
+      cJSON_AddNumberToObject(e, "t_s", b->t_s);
+      cJSON_AddStringToObject(e, "line", m->lines[b->line].name);
+      cJSON_AddNumberToObject(e, "element", b->element + 1);
+      cJSON_AddNumberToObject(e, "tension_N", b->tension_N);
+      cJSON_AddStringToObject(e, "cause", b->scheduled ? "scheduled" : "load");
+      if (!b->scheduled)
+        cJSON_AddNumberToObject(e, "breaking_load_N", m->elem_break[m->line_elem0[b->line]]);
+      cJSON_AddItemToArray(jev, e);
+      char w[240];
+      snprintf(w, sizeof w, "line '%s' broke at element %d (t = %.6g s, tension %.6g N, %s)",
+               m->lines[b->line].name, b->element + 1, b->t_s, b->tension_N,
+               b->scheduled ? "scheduled" : "tension above the breaking load");
+      cJSON_AddItemToArray(warnings,
+                           warning("tether-break", w, "line", m->lines[b->line].name, b->t_s, 1));
+    }
+  }
   cJSON_AddItemToObject(out, "warnings", warnings);
   cJSON *jc = cJSON_AddObjectToObject(out, "channels");
   for (int k = 0; k < ch->n; k++)

@@ -31,7 +31,7 @@ _Static_assert(sizeof(api_initial) == sizeof(int), "enums are stored as int");
 #define DESC_MAX 4096               /* longest description (characters) */
 #define SEED_MAX 9007199254740991.0 /* 2^53 - 1: every integer up to it is exact */
 
-enum { R_NAME, R_DESC, R_SEED, R_ENV, R_MATS, R_POINTS, R_LINES, R_SIM, R_CTRL, R_N };
+enum { R_NAME, R_DESC, R_SEED, R_ENV, R_MATS, R_POINTS, R_LINES, R_SIM, R_CTRL, R_EVENTS, R_N };
 static const api_row root_rows[R_N] = {
     {.key = "name",
      .type = API_T_STR,
@@ -47,6 +47,7 @@ static const api_row root_rows[R_N] = {
     API_SUB("lines", API_REQ),
     API_SUB("simulation", 0),
     API_SUB("control", 0),
+    API_SUB("events", 0),
 };
 static const api_table root_table = API_TABLE(root_rows);
 
@@ -110,6 +111,7 @@ static const group groups[] = {
     {"/control/target", &scn_target_table},
     {"/control/moves/*", &scn_move_table},
     {"/control/moves/*/target", &scn_target_table},
+    {"/events/*", &scn_event_table},
 };
 #define N_GROUPS ((int)(sizeof groups / sizeof groups[0]))
 
@@ -201,6 +203,7 @@ void api_scenario_free(api_scenario *s) {
   free(s->coef_tables);
   free(s->gusts);
   free(s->series);
+  free(s->events);
   free(s);
 }
 
@@ -299,6 +302,7 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
     s->initial = (api_initial)si.initial;
   }
   if (rf[R_CTRL]) scn_control(&c, rf[R_CTRL], s, points_ok);
+  if (rf[R_EVENTS]) scn_events(&c, rf[R_EVENTS], s);
   check_limits(s, points_ok, errs);
 
 done:

@@ -62,6 +62,7 @@ typedef struct api_scenario {
   sim_gust_event_def *gusts; /* owned, system.wind.gusts points here (system.wind.n_gusts) */
   double *series;            /* owned: t, u, v, w of the wind series, system.wind.series
                                 points here (4 x system.wind.series.n) */
+  sim_event_def *events;     /* owned, system.events points here (system.n_events) */
   int has_control;           /* 1 when "control" is present */
   sim_control_def control;   /* winches, controller, target, moves (sim/control.h); line and
                                 point indices resolved */

@@ -67,6 +67,11 @@ extern const api_table scn_point_table, scn_body_table, scn_aero_table, scn_atta
 void scn_coefficients(scn_ctx *c, const cJSON *obj, const char *ptr, sim_coef_table *t);
 extern const api_table scn_coef_table;
 
+/* ---- scenario_events.c ---- */
+/* "/events" (scheduled breaks) into s->events; after the lines and the simulation */
+void scn_events(scn_ctx *c, const cJSON *arr, api_scenario *s);
+extern const api_table scn_event_table;
+
 /* ---- scenario_control.c ---- */
 /* "/control" into s->control, s->has_control */
 void scn_control(scn_ctx *c, const cJSON *obj, api_scenario *s, int points_ok);

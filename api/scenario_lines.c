@@ -9,11 +9,11 @@
 #include "sim/consts.h"
 
 /* api/fields_sim.c's material rows; the diameter is required in a scenario */
-static const unsigned char material_mask[API_MAT_N] = {API_IN_REQ, API_IN, API_IN, API_IN,
+static const unsigned char material_mask[API_MAT_N] = {API_IN_REQ, API_IN, API_IN, API_IN, API_IN,
                                                        API_IN,     API_IN, API_IN, API_IN};
 const api_table scn_material_table = {.base = &api_material_table, .base_mask = material_mask};
 
-enum { L_NAME, L_FROM, L_TO, L_LEN, L_ELEM, L_MAT, L_N };
+enum { L_NAME, L_FROM, L_TO, L_LEN, L_ELEM, L_MAT, L_BREAK, L_N };
 #define LINE_END_MAX (2 * SIM_NAME_MAX) /* "point.attachment" with its NUL (bytes) */
 static const api_row line_rows[L_N] = {
     API_NAMEF("name", sim_line_def, name, API_REQ),
@@ -23,6 +23,8 @@ static const api_row line_rows[L_N] = {
     API_NUM("length_m", sim_line_def, length_m, API_REQ | API_LO_OPEN, 0, 1e5, 0, "m"),
     API_INTR("elements", API_T_INT, sim_line_def, n_elements, API_HAS_DEF, 1, 10000, 10),
     API_SUB("material", 0),
+    /* absent: the material's (sim/break.h); neither: the line does not break by load */
+    API_NUM("breaking_load_N", sim_line_def, breaking_load_N, API_LO_OPEN, 0, 1e9, 0, "N"),
 };
 const api_table scn_line_table = API_TABLE(line_rows);
 

@@ -53,9 +53,18 @@ int render_view_find(const char *name);
 
 /* An earlier instant superimposed on the profile view. */
 typedef struct render_frame {
-  double t;          /* time of the frame (s) */
-  const double *pos; /* all node positions (m) (n_nodes x 3), inertial */
+  double t;                         /* time of the frame (s) */
+  const double *pos;                /* all node positions (m) (n_nodes x 3), inertial */
+  const unsigned char *elem_broken; /* 1 = element removed by then (see render_state); NULL */
 } render_frame;
+
+/* A run event marked on the track view (a tether break, sim/break.h). */
+#define RENDER_MARKS_MAX 8
+typedef struct render_mark {
+  double t;       /* time of the event (s) */
+  double pos[3];  /* the aerostat's position then (m), inertial */
+  char label[64]; /* e.g. "tether broke" */
+} render_mark;
 
 /* Past aerostat positions, oldest first, for the track and profile views. */
 typedef struct render_trace {
@@ -80,17 +89,22 @@ typedef struct render_focal {
 
 /* What changes with time: a copy (or borrowed pointers) of the state at t. */
 typedef struct render_state {
-  double t;                   /* simulated time (s) */
-  const double *pos;          /* all node positions (m) (n_nodes x 3), inertial; required */
-  const double *elem_tension; /* axial force of each element (N) (n_elements), as the
-                                 simulator computed it (render/state.h builds it from a
-                                 run's rows); NULL = a preview of the defined geometry:
-                                 sim_line_element_tensions at the defined lengths, at rest */
-  int has_wind;               /* 1: wind below is given; 0: the model's mean wind at the
-                                 aerostat height */
-  double wind[3];             /* air velocity at the aerostat (m/s), inertial */
-  int has_velocity;           /* 1: aerostat_vel is given; 0: at rest */
-  double aerostat_vel[3];     /* aerostat velocity (m/s), inertial */
+  double t;                         /* simulated time (s) */
+  const double *pos;                /* all node positions (m) (n_nodes x 3), inertial; required */
+  const double *elem_tension;       /* axial force of each element (N) (n_elements), as the
+                                       simulator computed it (render/state.h builds it from a
+                                       run's rows); NULL = a preview of the defined geometry:
+                                       sim_line_element_tensions at the defined lengths, at rest */
+  const unsigned char *elem_broken; /* 1 = the element was removed by a break (sim/break.h):
+                                 not drawn, the line's two parts are (n_elements); NULL =
+                                 every element intact */
+  int n_marks;                      /* events to mark on the track view (0..RENDER_MARKS_MAX) */
+  const render_mark *marks;         /* n_marks, in time order */
+  int has_wind;                     /* 1: wind below is given; 0: the model's mean wind at the
+                                       aerostat height */
+  double wind[3];                   /* air velocity at the aerostat (m/s), inertial */
+  int has_velocity;                 /* 1: aerostat_vel is given; 0: at rest */
+  double aerostat_vel[3];           /* aerostat velocity (m/s), inertial */
   int has_attitude;           /* 1: euler is given; 0: heading into the relative wind, level */
   double euler[3];            /* psi, theta, phi (rad), see the convention above */
   int n_frames;               /* earlier instants for the profile view (0 = none) */

@@ -20,6 +20,7 @@ struct render_builder {
   int *pos_col;    /* 3 n_nodes */
   int *ten_col;    /* n_elements, -1 = not recorded */
   int *len_col;    /* n_lines, -1 = the defined length */
+  int *brk_col;    /* n_lines: "<line>.broken_element", -1 = the line cannot break */
   int wind_col[3]; /* air at the aerostat, -1 = none */
   int att_col[3];  /* psi theta phi of the aerostat's rigid body, -1 = none */
   int tgt_col[3];  /* control.target_x/y/z, -1 = none */
@@ -36,6 +37,13 @@ struct render_builder {
   double frame_t[RENDER_FRAMES_MAX];
   int frame_done[RENDER_FRAMES_MAX];
   render_frame frames[RENDER_FRAMES_MAX];
+  unsigned char *frame_broken; /* RENDER_FRAMES_MAX x n_elements */
+  /* breaks seen so far: the marks, the removed elements */
+  int n_marks;
+  render_mark marks[RENDER_MARKS_MAX];
+  int *brk_seen;         /* n_lines: broken element seen (1 from end a), 0 none */
+  unsigned char *broken; /* n_elements, at the state's row */
+  int any_break;         /* some line can break */
   /* the state */
   double *pos, *tension, *line_len;
   render_body body;
@@ -72,6 +80,10 @@ void render_builder_free(render_builder *b) {
   free(b->pos_col);
   free(b->ten_col);
   free(b->len_col);
+  free(b->brk_col);
+  free(b->brk_seen);
+  free(b->broken);
+  free(b->frame_broken);
   free(b->trace);
   free(b->trace_t);
   free(b->trace_psi);
@@ -95,6 +107,10 @@ render_builder *render_builder_create(const sim_model *m, int ncol, const char *
     b->pos_col = malloc(sizeof(int) * 3 * nn);
     b->ten_col = malloc(sizeof(int) * ne);
     b->len_col = malloc(sizeof(int) * nl);
+    b->brk_col = malloc(sizeof(int) * nl);
+    b->brk_seen = calloc(nl, sizeof(int));
+    b->broken = calloc(ne, 1);
+    b->frame_broken = calloc(ne * RENDER_FRAMES_MAX, 1);
     b->trace = malloc(sizeof(double) * 3 * RENDER_TRACE_MAX);
     b->trace_t = malloc(sizeof(double) * RENDER_TRACE_MAX);
     b->trace_psi = malloc(sizeof(double) * RENDER_TRACE_MAX);
@@ -105,9 +121,9 @@ render_builder *render_builder_create(const sim_model *m, int ncol, const char *
     b->tension = calloc(ne, sizeof(double));
     b->line_len = calloc(nl, sizeof(double));
   }
-  if (!b || !idx || !ch || !b->pos_col || !b->ten_col || !b->len_col || !b->trace || !b->trace_t ||
-      !b->trace_psi || !b->focal_uv || !b->focal_e || !b->frame_pos || !b->pos || !b->tension ||
-      !b->line_len) {
+  if (!b || !idx || !ch || !b->pos_col || !b->ten_col || !b->len_col || !b->brk_col ||
+      !b->brk_seen || !b->broken || !b->frame_broken || !b->trace || !b->trace_t || !b->trace_psi ||
+      !b->focal_uv || !b->focal_e || !b->frame_pos || !b->pos || !b->tension || !b->line_len) {
     snprintf(err, errlen, "out of memory");
     goto fail;
   }
@@ -129,6 +145,8 @@ render_builder *render_builder_create(const sim_model *m, int ncol, const char *
     b->pos_col[i] = -1;
   for (size_t e = 0; e < ne; e++)
     b->ten_col[e] = -1;
+  for (size_t l = 0; l < nl; l++)
+    b->brk_col[l] = -1;
   for (int j = 0; j < 3; j++)
     b->wind_col[j] = b->att_col[j] = b->tgt_col[j] = b->cp_col[j] = -1;
   int have_ten = 0;
@@ -152,6 +170,10 @@ render_builder *render_builder_create(const sim_model *m, int ncol, const char *
     case SIM_CH_ELEM_TENSION:
       b->ten_col[c->index] = col;
       have_ten += col >= 0;
+      break;
+    case SIM_CH_LINE_BROKEN:
+      b->brk_col[c->index] = col;
+      b->any_break |= col >= 0;
       break;
     default:
       break;
@@ -229,11 +251,29 @@ void render_builder_add(render_builder *b, double t, render_row_get get, const v
   const sim_model *m = b->m;
   const size_t nn3 = 3 * (size_t)m->n_nodes;
   b->rows++;
+  for (int l = 0; b->any_break && l < m->n_lines; l++) { /* a new break: its mark */
+    if (b->brk_col[l] < 0 || b->brk_seen[l]) continue;
+    double v = get(u, b->brk_col[l]);
+    if (!(v >= 1.0 && v <= m->lines[l].n_elements)) continue;
+    b->brk_seen[l] = (int)v;
+    b->broken[m->line_elem0[l] + (int)v - 1] = 1;
+    if (b->n_marks < RENDER_MARKS_MAX) {
+      render_mark *mk = &b->marks[b->n_marks++];
+      mk->t = t;
+      int n = b->ia >= 0 ? m->point_node[b->ia] : m->elements[m->line_elem0[l] + (int)v - 1].b;
+      for (int j = 0; j < 3; j++)
+        mk->pos[j] = get(u, b->pos_col[3 * n + j]);
+      snprintf(mk->label, sizeof mk->label, "%.40s broke", m->lines[l].name);
+    }
+  }
   for (int f = 0; f < b->cfg.n_frames; f++)
     if (!b->frame_done[f] && t >= b->cfg.frames_s[f] - b->cfg.half_sample_s) {
       double *fp = b->frame_pos + (size_t)f * nn3;
       for (size_t i = 0; i < nn3; i++)
         fp[i] = get(u, b->pos_col[i]);
+      if (m->n_elements)
+        memcpy(b->frame_broken + (size_t)f * (size_t)m->n_elements, b->broken,
+               (size_t)m->n_elements);
       b->frame_done[f] = 1;
       b->frame_t[f] = t;
     }
@@ -299,6 +339,11 @@ int render_builder_state(render_builder *b, double t, render_row_get get, const 
   st->t = t;
   st->pos = b->pos;
   st->elem_tension = b->tension;
+  if (b->any_break) {
+    st->elem_broken = b->broken;
+    st->n_marks = b->n_marks;
+    st->marks = b->marks;
+  }
   if (b->wind_col[0] >= 0 && b->wind_col[1] >= 0 && b->wind_col[2] >= 0) {
     st->has_wind = 1;
     for (int j = 0; j < 3; j++)
@@ -321,6 +366,8 @@ int render_builder_state(render_builder *b, double t, render_row_get get, const 
     if (b->frame_done[f] && b->frame_t[f] < t - 1e-9) {
       b->frames[nf].t = b->frame_t[f];
       b->frames[nf].pos = b->frame_pos + (size_t)f * nn3;
+      b->frames[nf].elem_broken =
+          b->any_break ? b->frame_broken + (size_t)f * (size_t)m->n_elements : NULL;
       nf++;
     }
   st->n_frames = nf;

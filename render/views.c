@@ -531,10 +531,12 @@ static void tension_color(const render_scene *s, double t, unsigned char c[4]) {
 }
 
 static void draw_tethers(render_scene *s, const render_input *in, const double *pos,
-                         render_layer layer, double width, const unsigned char *flat) {
+                         const unsigned char *broken, render_layer layer, double width,
+                         const unsigned char *flat) {
   if (in->o->hide & RENDER_HIDE_TETHERS) return;
   const sim_model *m = in->m;
   for (int e = 0; e < m->n_elements; e++) {
+    if (broken && broken[e]) continue; /* a removed element: the line's parts fly free */
     const sim_element *el = &m->elements[e];
     unsigned char c[4];
     if (flat)
@@ -1076,7 +1078,7 @@ static int view_system(render_scene *s, const render_input *in, char *err, size_
                        lw);
     }
   }
-  draw_tethers(s, in, pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, pos, glyph, R, 1, &L);
   placer pl = {.bx0 = content[0],
                .by0 = content[1],
@@ -1343,7 +1345,8 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
     double w = st->n_frames > 1 ? (double)f / (st->n_frames - 1) : 1.0;
     unsigned char col[4] = {(unsigned char)lrint(185 - 60 * w), (unsigned char)lrint(192 - 55 * w),
                             (unsigned char)lrint(206 - 40 * w), 255};
-    draw_tethers(s, in, st->frames[f].pos, RENDER_LAYER_UNDER, fmax(1.0, 1.6 * L.ui), col);
+    draw_tethers(s, in, st->frames[f].pos, st->frames[f].elem_broken, RENDER_LAYER_UNDER,
+                 fmax(1.0, 1.6 * L.ui), col);
     if (ia >= 0) {
       const double *pf = st->frames[f].pos + 3 * m->point_node[ia];
       int nseg = 32;
@@ -1367,7 +1370,7 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
       render_scene_seg(s, RENDER_LAYER_WORLD, p0, p1, C_TRACE, fmax(1.0, 1.3 * L.ui));
     }
   }
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, st->pos, 3.0 * s->world_per_px * L.ui, R, 1, &L);
   if (pa) {
     double len[3];
@@ -1487,7 +1490,7 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
   chart_grid(s, &c, &L, "x (m)", "y (m)", (o->hide & RENDER_HIDE_OVERLAY) != 0);
   placer pl = {
       .bx0 = s->vp[0], .by0 = s->vp[1], .bx1 = s->vp[0] + s->vp[2], .by1 = s->vp[1] + s->vp[3]};
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, st->pos, 4.0 * s->world_per_px * L.ui, R, 0, &L);
   /* trace and heading marks, above everything but the current body */
   if (st->trace.n > 1) {
@@ -1548,6 +1551,25 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
                     0, C_TEXT2, 0, pref, 6, t);
       }
     }
+  }
+  /* run events (tether breaks): a red cross where the aerostat was, with what and when */
+  for (int i = 0; i < st->n_marks; i++) {
+    static const unsigned char cr[4] = {204, 40, 40, 255};
+    const double *q = st->marks[i].pos, h = 9.0 * L.ui * s->world_per_px, zt = ztop + 3.0;
+    double a0[3] = {q[0] - h, q[1] - h, zt}, a1[3] = {q[0] + h, q[1] + h, zt};
+    double b0[3] = {q[0] - h, q[1] + h, zt}, b1[3] = {q[0] + h, q[1] - h, zt};
+    render_scene_seg(s, RENDER_LAYER_WORLD, a0, a1, cr, fmax(2.0, 3.0 * L.ui));
+    render_scene_seg(s, RENDER_LAYER_WORLD, b0, b1, cr, fmax(2.0, 3.0 * L.ui));
+    double px[2];
+    if (!render_scene_project(s, q, px, NULL)) continue;
+    if (!(o->hide & RENDER_HIDE_LABELS)) {
+      static const int pref[6] = {5, 4, 2, 3, 1, 0}; /* above or below first */
+      char t[96];
+      snprintf(t, sizeof t, "%s, t = %.4g s", st->marks[i].label, st->marks[i].t);
+      place_label(s, &pl, in, px[0], px[1], 12.0 * L.ui, L.f_small, 1, cr, 1, pref, 6, t);
+    }
+    double hm = h / s->world_per_px;
+    placer_block(&pl, px[0] - hm, px[1] - hm, px[0] + hm, px[1] + hm);
   }
   if (pa) {
     double len[3];
@@ -1676,7 +1698,7 @@ static int view_attitude(render_scene *s, const render_input *in, char *err, siz
       render_scene_seg(s, RENDER_LAYER_WORLD, q0, q1, cg, fmax(1.0, L.ui));
     }
   }
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, fmax(2.0, 3.5 * L.ui), NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, fmax(2.0, 3.5 * L.ui), NULL);
   draw_points(s, in, &sh, st->pos, 0.05 * brad, R, 0, &L);
   placer pl = {.bx0 = content[0],
                .by0 = content[1],

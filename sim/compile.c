@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "sim/body.h"
+#include "sim/break.h"
 #include "sim/consts.h"
 #include "sim/line.h"
 #include "sim/model.h"
@@ -129,10 +130,31 @@ static int validate(const sim_system_def *def, sim_error *err) {
         !(mat->cd_tangential_ratio >= 0.0) || !(mat->damping_ratio >= 0.0) ||
         !isfinite(mat->axial_stiffness_N) || !isfinite(mat->mass_per_length_kg_m))
       return sim_error_set(err, SIM_EINVAL, 0, where, "material values must be positive");
+    if (!(l->breaking_load_N >= 0.0) || !isfinite(l->breaking_load_N) ||
+        !(mat->breaking_load_N >= 0.0) || !isfinite(mat->breaking_load_N))
+      return sim_error_set(err, SIM_EINVAL, 0, where, "breaking load must be finite and >= 0 N");
     n_free += l->n_elements - 1;
     for (int j = 0; j < i; j++)
       if (l->name[0] && strcmp(l->name, def->lines[j].name) == 0)
         return sim_error_set(err, SIM_EINVAL, 0, where, "line name used twice");
+  }
+  if (def->n_events < 0 || (def->n_events > 0 && !def->events))
+    return sim_error_set(err, SIM_EINVAL, 0, "events", "event array missing");
+  for (int i = 0; i < def->n_events; i++) {
+    const sim_event_def *ev = &def->events[i];
+    char where[32];
+    snprintf(where, sizeof where, "event %d", i);
+    if (!(ev->t_s >= 0.0) || !isfinite(ev->t_s))
+      return sim_error_set(err, SIM_EINVAL, 0, where, "time must be finite and >= 0 s");
+    if (ev->line < 0 || ev->line >= def->n_lines)
+      return sim_error_set(err, SIM_EINVAL, 0, where, "no line %d", ev->line);
+    if (ev->element < 0 || ev->element >= def->lines[ev->line].n_elements)
+      return sim_error_set(err, SIM_EINVAL, 0, where, "line '%s' has no element %d",
+                           def->lines[ev->line].name, ev->element + 1);
+    for (int j = 0; j < i; j++)
+      if (def->events[j].line == ev->line)
+        return sim_error_set(err, SIM_EINVAL, 0, where, "line '%s' breaks once (also event %d)",
+                             def->lines[ev->line].name, j);
   }
   if (n_free < 1) return sim_error_set(err, SIM_EINVAL, 0, "points", "nothing is free to move");
   return 0;
@@ -144,6 +166,7 @@ static int validate(const sim_system_def *def, sim_error *err) {
 typedef struct sizes {
   int n_free_pts, n_fixed, n_interior, n_elem, n_bodies, n_rigid, n_slaved;
   int n_free, n_nodes;
+  int breakable;      /* a line can break (sim/break.h) */
   double z0, ceiling; /* air table extent (m) */
   int table_n;
 } sizes;
@@ -169,6 +192,9 @@ static int count_sizes(const sim_system_def *def, sizes *z, sim_error *err) {
   }
   z->n_free = z->n_free_pts + z->n_interior;
   z->n_nodes = z->n_free + z->n_fixed + z->n_slaved;
+  z->breakable = def->n_events > 0;
+  for (int i = 0; i < def->n_lines; i++)
+    z->breakable |= sim_line_breaking_load(&def->lines[i]) > 0.0;
 
   /* air table extent */
   double zmin = 0.0, zmax = 0.0;
@@ -177,8 +203,11 @@ static int count_sizes(const sim_system_def *def, sizes *z, sim_error *err) {
     if (h < zmin) zmin = h;
     if (h > zmax) zmax = h;
   }
-  double ceiling = def->ceiling_m > 0.0 ? def->ceiling_m : zmax + fmax(500.0, 0.5 * zmax);
   double top_allowed = SIM_ISA_CEILING_M - def->atmosphere.site_altitude_m;
+  /* a body freed by a break may rise far: the air up to the model's top (sim/break.h) */
+  double ceiling = def->ceiling_m > 0.0 ? def->ceiling_m
+                   : z->breakable       ? top_allowed
+                                        : zmax + fmax(500.0, 0.5 * zmax);
   if (ceiling > top_allowed) ceiling = top_allowed;
   if (!(ceiling > zmax))
     return sim_error_set(err, SIM_EINVAL, 0, "ceiling",
@@ -218,6 +247,9 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     double *table = sim_carve_take(&c, sizeof(double) * 3 * (size_t)z->table_n);
     sim_rigid *rigids = sim_carve_take(&c, sizeof(sim_rigid) * n1(z->n_rigid));
     sim_rigid_def *rd = sim_carve_take(&c, sizeof(sim_rigid_def) * n1(z->n_rigid));
+    double *elem_break = sim_carve_take(&c, sizeof(double) * n1(z->n_elem));
+    int *line_breakable = sim_carve_take(&c, sizeof(int) * n1(def->n_lines));
+    sim_event_def *events = sim_carve_take(&c, sizeof(sim_event_def) * n1(def->n_events));
     if (pass == 0) {
       c.base = calloc(1, c.off + 64);
       if (!c.base) return NULL;
@@ -239,6 +271,9 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     m->table_u = table + z->table_n;
     m->table_nu = table + 2 * z->table_n;
     m->rigids = rigids;
+    m->elem_break = elem_break;
+    m->line_breakable = line_breakable;
+    m->events = events;
     *slave0 = s0;
     *rdefs = rd;
   }
@@ -265,6 +300,19 @@ static void copy_definitions(const sim_system_def *def, const sizes *z, sim_mode
   sim_wind_direction(&m->wind, m->wind_dir);
   memcpy(m->points, def->points, sizeof(sim_point_def) * (size_t)def->n_points);
   if (def->n_lines) memcpy(m->lines, def->lines, sizeof(sim_line_def) * (size_t)def->n_lines);
+  m->breakable = z->breakable;
+  m->ground = z->breakable;
+  m->n_events = def->n_events;
+  for (int i = 0; i < def->n_events; i++) { /* insertion in time order (stable) */
+    int j = i;
+    while (j > 0 && m->events[j - 1].t_s > def->events[i].t_s) {
+      m->events[j] = m->events[j - 1];
+      j--;
+    }
+    m->events[j] = def->events[i];
+  }
+  for (int i = 0; i < def->n_events; i++)
+    m->line_breakable[def->events[i].line] = 1;
   for (int i = 0, k = 0; i < def->n_points; i++)
     if (def->points[i].kind == SIM_POINT_FREE && def->points[i].rigid) {
       rdefs[k] = *def->points[i].rigid;
@@ -329,6 +377,8 @@ static void build_elements(const sim_system_def *def, sim_model *m, const int *s
     int first_interior = next_free;
     double lu = ld->length_m / ld->n_elements;
     double cv = sim_line_damping_coefficient(mat);
+    const double brk = sim_line_breaking_load(ld);
+    if (brk > 0.0) m->line_breakable[l] = 1;
     m->line_elem0[l] = e;
     for (int k = 1; k < ld->n_elements; k++) {
       int n = next_free++;
@@ -349,6 +399,7 @@ static void build_elements(const sim_system_def *def, sim_model *m, const int *s
       el->kd = 0.5 * mat->cd_normal * mat->diameter_m * lu;
       el->mu = mat->cd_tangential_ratio;
       el->mass = mat->mass_per_length_kg_m * lu;
+      m->elem_break[e] = brk;
       m->node_mass[el->a] += 0.5 * el->mass;
       m->node_mass[el->b] += 0.5 * el->mass;
     }

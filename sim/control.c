@@ -440,6 +440,10 @@ int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt,
         }
       }
       double vel = (cmd - L) / tc, T = winch_tension(m, d, w->line);
+      if (d->n_breaks && d->line_broken[w->line]) { /* its line broke: the winch stops */
+        vel = 0.0;
+        c->integ[j] = 0.0;
+      }
       int sat = 0;
       if (w->max_speed_m_s > 0.0 && fabs(vel) > w->max_speed_m_s) {
         vel = copysign(w->max_speed_m_s, vel);

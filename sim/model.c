@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/break.h"
 #include "sim/consts.h"
 #include "sim/rigid.h"
 
@@ -132,6 +133,7 @@ void sim_data_free(sim_data *d) {
 
 void sim_data_rewind(const sim_model *m, sim_data *d) {
   d->t = 0.0;
+  if (m->breakable) sim_break_reset(m, d);
   sim_gust_cache_reset(d->gust_cache);
   int nf = m->n_free;
   memcpy(d->y, m->pos0, sizeof(double) * 3 * (size_t)nf);
@@ -158,7 +160,7 @@ static int set_line_length(const sim_model *m, sim_data *d, int line, double len
     sim_element *el = &d->elements[k];
     el->lu = e->lu * s;
     el->inv_lu = e->inv_lu * inv_s;
-    el->kd = e->kd * s;
+    el->kd = d->elem_broken[k] ? 0.0 : e->kd * s; /* a removed element stays removed */
   }
   sim_data_sync_elements(d, e0, e0 + ne);
   const double lm = d->line_mass_length[line];

@@ -89,6 +89,8 @@ typedef struct sim_material_def {
   double cd_normal;            /* C_d normal drag coefficient (-), 1.2 for Plasma rope (000) */
   double cd_tangential_ratio;  /* mu: tangential/normal coefficient ratio (-) */
   double damping_ratio;        /* zeta of one element's axial mode (-), 0.017 (001) */
+  double breaking_load_N;      /* minimum breaking load of the rope (N); 0 = not given: the
+                                  line cannot break by load unless it gives its own */
 } sim_material_def;
 
 typedef struct sim_line_def {
@@ -103,7 +105,25 @@ typedef struct sim_line_def {
   int n_elements;              /* number of elements, >= 1 */
   double length_m;             /* unstretched length (m) */
   sim_material_def material;
+  double breaking_load_N; /* breaking load of this line (N), > 0 replaces the material's;
+                             0 = the material's (sim/break.h) */
 } sim_line_def;
+
+/* A scheduled break (sim/break.h): element `element` of line `line` is removed at t_s. */
+typedef struct sim_event_def {
+  double t_s;  /* time of the break (s), >= 0 */
+  int line;    /* line index */
+  int element; /* element index within the line, 0 at end a */
+} sim_event_def;
+
+/* A break that happened (sim/break.h). */
+typedef struct sim_break_record {
+  double t_s;       /* time (s) */
+  int line;         /* line index */
+  int element;      /* element index within the line, 0 at end a */
+  double tension_N; /* axial force of the element when it broke (N) */
+  int scheduled;    /* 1: a scheduled break, 0: the tension exceeded the breaking load */
+} sim_break_record;
 
 typedef struct sim_system_def {
   int n_points;
@@ -113,9 +133,11 @@ typedef struct sim_system_def {
   double gravity_m_s2; /* g, downward along -Z (m/s^2) */
   sim_atmosphere_def atmosphere;
   sim_wind_def wind;
-  double ceiling_m;        /* top of the air table, height above ground (m); <= 0 = automatic */
-  unsigned long long seed; /* seed of every random draw (turbulence wavenumbers and phases);
-                              same definition and seed = bit-identical run; default 0 */
+  double ceiling_m;            /* top of the air table, height above ground (m); <= 0 = automatic */
+  unsigned long long seed;     /* seed of every random draw (turbulence wavenumbers and phases);
+                                  same definition and seed = bit-identical run; default 0 */
+  int n_events;                /* scheduled breaks (sim/break.h), at most one per line */
+  const sim_event_def *events; /* n_events, owned by the caller */
 } sim_system_def;
 
 sim_point_def sim_default_point_def(void);
@@ -189,6 +211,13 @@ typedef struct sim_model {
                            chosen by sim_model_create from the CPU, sim_model_set_simd) */
   double dt_stable;     /* estimated largest stable RK4 step (s) */
   int stiffest_element; /* element that sets dt_stable */
+  /* breaks (sim/break.h) */
+  int breakable;         /* 1 when a line has a breaking load or a scheduled break */
+  int ground;            /* 1: free nodes below z = 0 meet the ground (breakable models) */
+  double *elem_break;    /* breaking load of each element's line (N), 0 = none (n_elements) */
+  int *line_breakable;   /* 1 when line l can break (load or schedule) (n_lines) */
+  int n_events;          /* scheduled breaks */
+  sim_event_def *events; /* n_events, in time order */
 } sim_model;
 
 /* Mutable per-run data; one allocation sized from the model. */
@@ -242,6 +271,12 @@ typedef struct sim_data {
   double *el_kd, *el_mu;     /* drag factor (m^2), tangential ratio (-) */
   double *el_f; /* the kernel's forces on the ends, 8 per element (SIM_PAD4(n_elements)):
                    end a x y z, -0, end b x y z, -0 (N) */
+  /* breaks (sim/break.h) */
+  int *elem_broken;         /* 1 when the element is removed (n_elements) */
+  int *line_broken;         /* broken element of each line, 1 from end a; 0 = intact (n_lines) */
+  sim_break_record *breaks; /* the breaks in time order (n_breaks of n_lines) */
+  int n_breaks;             /* breaks so far */
+  int next_event;           /* the next scheduled break of m->events */
 } sim_data;
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */
@@ -322,9 +357,13 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(double, el_cv, SIM_PAD4(m->n_elements))                                                        \
   X(double, el_kd, SIM_PAD4(m->n_elements))                                                        \
   X(double, el_mu, SIM_PAD4(m->n_elements))                                                        \
-  X(double, el_f, 8 * SIM_PAD4(m->n_elements))
+  X(double, el_f, 8 * SIM_PAD4(m->n_elements))                                                     \
+  X(int, elem_broken, m->n_elements)                                                               \
+  X(int, line_broken, m->n_lines)                                                                  \
+  X(sim_break_record, breaks, m->n_lines)
 /* The scalar members of sim_data: X(type, member). */
-#define SIM_DATA_SCALARS(X) X(double, t) X(int, steady_air) X(int, n_slack)
+#define SIM_DATA_SCALARS(X)                                                                        \
+  X(double, t) X(int, steady_air) X(int, n_slack) X(int, n_breaks) X(int, next_event)
 
 /* Sets the unstretched length of a line (m, > 0), scaling its elements uniformly: l_u, 1/l_u
  * and the drag factor follow at every call; the element and node masses, the weights and the

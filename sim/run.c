@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/break.h"
 #include "sim/rigid.h"
 #include "sim/stepguard.h"
 
@@ -22,7 +23,7 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
   int n = 3 * m->n_points + 2 * m->n_lines + 3 * n_free_pts + n_extra + 6 * m->n_rigid +
           3 * m->n_slaved + m->n_elements;
   for (int l = 0; l < m->n_lines; l++)
-    n += 3 * (m->lines[l].n_elements - 1);
+    n += 3 * (m->lines[l].n_elements - 1) + (m->line_breakable[l] != 0);
   size_t nx = (size_t)(n_extra ? n_extra : 1), nr = (size_t)(m->n_rigid ? m->n_rigid : 1);
   sim_channels *c =
       calloc(1, sizeof *c + sizeof(sim_channel) * (size_t)(n ? n : 1) + sizeof(double) * (nx + nr));
@@ -113,6 +114,15 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
       ch->index = m->line_elem0[l] + i;
       ch->comp = 0;
     }
+  for (int l = 0; l < m->n_lines; l++) {
+    if (!m->line_breakable[l]) continue;
+    sim_channel *ch = &c->ch[k++];
+    snprintf(ch->name, sizeof ch->name, "%s.broken_element", m->lines[l].name);
+    ch->unit = "-";
+    ch->kind = SIM_CH_LINE_BROKEN;
+    ch->index = l;
+    ch->comp = 0;
+  }
   for (int i = 0; i < n_extra; i++, k++) {
     sim_channel *ch = &c->ch[k];
     snprintf(ch->name, sizeof ch->name, "%s", names[i]);
@@ -157,6 +167,9 @@ void sim_channels_eval(const sim_model *m, const sim_data *d, const sim_channels
       break;
     case SIM_CH_ELEM_TENSION:
       row[k] = d->elem_tension[ch->index];
+      break;
+    case SIM_CH_LINE_BROKEN:
+      row[k] = d->line_broken[ch->index];
       break;
     case SIM_CH_KIND_COUNT:
       row[k] = 0.0;
@@ -350,6 +363,7 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
         rc = diverged(m, d, cfg, err);
         goto out;
       }
+      if (m->breakable) rep->breaks += sim_break_check(m, d, dt); /* sim/break.h */
     }
     int sample = step % every == 0 || step == nsteps;
     if (sample || step % cfg->check_every == 0) {
@@ -375,15 +389,19 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
         for (int k = 0; k < c->n; k++)
           sim_stats_add(&stats[k], d->t, row[k]);
       rep->samples++;
-      if (d->n_slack > 0 && rep->slack_samples == 0) {
+      int n_slack = d->n_slack;
+      for (int e = 0; d->n_breaks && e < m->n_elements; e++) /* a removed element is not slack */
+        n_slack -= d->elem_broken[e] && d->elem_strain[e] <= 0.0;
+      if (n_slack > 0 && rep->slack_samples == 0) {
         rep->slack_t_first_s = d->t;
         for (int e = 0; e < m->n_elements && rep->slack_elem_first < 0; e++)
-          if (d->elem_strain[e] <= 0.0) rep->slack_elem_first = e;
+          if (d->elem_strain[e] <= 0.0 && !sim_element_broken(d, e)) rep->slack_elem_first = e;
       }
-      if (d->n_slack > 0) rep->slack_samples++;
-      if (d->n_slack > rep->max_slack) rep->max_slack = d->n_slack;
+      if (n_slack > 0) rep->slack_samples++;
+      if (n_slack > rep->max_slack) rep->max_slack = n_slack;
       for (int e = 0; e < m->n_elements; e++)
-        if (d->elem_strain[e] > rep->max_strain) rep->max_strain = d->elem_strain[e];
+        if (d->elem_strain[e] > rep->max_strain && !sim_element_broken(d, e))
+          rep->max_strain = d->elem_strain[e];
       if (hooks && hooks->on_sample && hooks->on_sample(hooks->user, d->t, row, c->n)) {
         rc = SIM_CANCELLED;
         goto out;

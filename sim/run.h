@@ -28,6 +28,8 @@ typedef enum {
                           alpha, beta (rad), airspeed (m/s); index = rigid body */
   SIM_CH_ELEM_TENSION, /* axial force of one tether element, as the equations of motion use
                           it (N); index = element */
+  SIM_CH_LINE_BROKEN,  /* the broken element of a line that can break, 1 from end a, 0 while
+                          intact (-) (sim/break.h); index = line */
   SIM_CH_KIND_COUNT
 } sim_channel_kind;
 
@@ -53,7 +55,8 @@ typedef struct sim_channels {
  * interior node's x y z, then per rigid body "<point>.psi/theta/phi/alpha/beta" (rad) and
  * "<point>.airspeed" (m/s), then the axial force of every element "<line>.e<k>.tension"
  * (N, k = 1 from end a), so that a picture drawn from a recorded row shows the tensions
- * the simulator computed (winch-paid-out lengths and damping included). psi is unwrapped from
+ * the simulator computed (winch-paid-out lengths and damping included), then for every line
+ * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact). psi is unwrapped from
  * sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its statistics mean
  * something; this assumes less than pi of turn between two samples. One allocation; free with
  * sim_channels_free. */
@@ -127,6 +130,7 @@ typedef struct sim_run_report {
   int guard_line;         /* line of that mode, -1 if none */
   long guard_checks;      /* guard estimates made */
   double stats_start_s;   /* the statistics' window start actually used (s) */
+  int breaks;             /* tether breaks during this run (d->breaks holds them) */
 } sim_run_report;
 
 /* The start of the statistics' window of a run from t0 (s): cfg->stats_start_s, or by

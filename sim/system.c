@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "sim/body.h"
+#include "sim/break.h"
 #include "sim/line.h"
 #include "sim/rigid.h"
 
@@ -157,6 +158,7 @@ int sim_derivative(const sim_model *m, sim_data *d, double t, const double *y, d
       slack += d->elem_strain[k] <= 0.0;
     }
   d->n_slack = slack;
+  if (m->ground) sim_ground_forces(m, d); /* sim/break.h: only models that can break */
   int nf = m->n_free;
   memcpy(dydt, y + 3 * nf, sizeof(double) * 3 * (size_t)nf);
   accelerations(nf, force, d->inv_mass, dydt + 3 * nf);
@@ -240,6 +242,7 @@ int sim_check_state(const sim_model *m, const sim_data *d, sim_error *err) {
     }
   }
   for (int k = 0; k < m->n_elements; k++) {
+    if (sim_element_broken(d, k)) continue; /* its ends fly apart */
     if (d->elem_strain[k] > 1.0 || !isfinite(d->elem_strain[k])) {
       char where[128];
       int l = 0;
