@@ -16,6 +16,7 @@
 
 #include "api/extremes.h"
 #include "api/provenance.h"
+#include "api/safety.h"
 #include "api/session.h"
 #include "sim/consts.h"
 #include "sim/integrate.h"
@@ -155,13 +156,19 @@ static void add_metrics(cJSON *out, const api_scenario *sc, const sim_model *m, 
 typedef struct run_tap {
   const api_run_sink *sink;
   api_extremes *ex;
+  api_safety *safety; /* the safety limits (api/safety.h) */
   int oom;
+  int unsafe; /* the factor of safety fell below safety.fos_fail */
 } run_tap;
 
 static int tap_sample(void *user, double t_s, const double *row, int n) {
   run_tap *tp = user;
   if (api_extremes_add(tp->ex, t_s, row, n)) {
     tp->oom = 1;
+    return 1;
+  }
+  if (api_safety_add(tp->safety, t_s, row)) {
+    tp->unsafe = 1;
     return 1;
   }
   return tp->sink && tp->sink->on_sample ? tp->sink->on_sample(tp->sink->user, t_s, row, n) : 0;
@@ -230,8 +237,12 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
     goto done;
   }
   sim_run_report rep;
-  run_tap tap = {.sink = sink, .ex = api_extremes_new(ch, sim_run_stats_start(m, &sc->run, d->t))};
-  if (!tap.ex) {
+  run_tap tap = {.sink = sink,
+                 .ex = api_extremes_new(ch, sim_run_stats_start(m, &sc->run, d->t)),
+                 .safety = api_safety_new(m, ch, &sc->safety)};
+  if (!tap.ex || !tap.safety) {
+    api_extremes_free(tap.ex);
+    api_safety_free(tap.safety);
     cJSON_Delete(warnings);
     rc = sim_error_set(err, SIM_ENOMEM, 0.0, "", "out of memory for the run's statistics");
     goto done;
@@ -241,8 +252,15 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
   double wall = wall_now() - w0;
   if (rc && tap.oom)
     rc = sim_error_set(err, SIM_ENOMEM, rep.t_end_s, "", "out of memory for the run's statistics");
+  if (rc && tap.unsafe) {
+    double tf;
+    char where[96], msg[400];
+    api_safety_failure(tap.safety, &tf, where, sizeof where, msg, sizeof msg);
+    rc = sim_error_set(err, SIM_EINVAL, tf, where, "%s", msg);
+  }
   if (rc) {
     api_extremes_free(tap.ex);
+    api_safety_free(tap.safety);
     cJSON_Delete(warnings);
     goto done;
   }
@@ -304,6 +322,8 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
                            warning("tether-break", w, "line", m->lines[b->line].name, b->t_s, 1));
     }
   }
+  api_safety_json(tap.safety, d, ss->ctl, sc->has_control ? &sc->control : NULL, out, warnings);
+  api_safety_free(tap.safety);
   cJSON_AddItemToObject(out, "warnings", warnings);
   cJSON *jc = cJSON_AddObjectToObject(out, "channels");
   for (int k = 0; k < ch->n; k++)

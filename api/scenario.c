@@ -31,7 +31,20 @@ _Static_assert(sizeof(api_initial) == sizeof(int), "enums are stored as int");
 #define DESC_MAX 4096               /* longest description (characters) */
 #define SEED_MAX 9007199254740991.0 /* 2^53 - 1: every integer up to it is exact */
 
-enum { R_NAME, R_DESC, R_SEED, R_ENV, R_MATS, R_POINTS, R_LINES, R_SIM, R_CTRL, R_EVENTS, R_N };
+enum {
+  R_NAME,
+  R_DESC,
+  R_SEED,
+  R_ENV,
+  R_MATS,
+  R_POINTS,
+  R_LINES,
+  R_SIM,
+  R_CTRL,
+  R_EVENTS,
+  R_SAFETY,
+  R_N
+};
 static const api_row root_rows[R_N] = {
     {.key = "name",
      .type = API_T_STR,
@@ -48,8 +61,22 @@ static const api_row root_rows[R_N] = {
     API_SUB("simulation", 0),
     API_SUB("control", 0),
     API_SUB("events", 0),
+    API_SUB("safety", 0),
 };
 static const api_table root_table = API_TABLE(root_rows);
+
+/* "safety": the thresholds of the result's safety block (api/safety.h) */
+static const api_row safety_rows[] = {
+    API_NUM("fos_warn", api_safety_limits, fos_warn, API_HAS_DEF, 0, 100, 2, "-"),
+    /* absent: the run never fails on its factor of safety */
+    API_NUM("fos_fail", api_safety_limits, fos_fail, API_LO_OPEN, 0, 100, 0, "-"),
+    API_NUM("clearance_m", api_safety_limits, clearance_m, API_HAS_DEF, -1e4, 1e5, 0, "m"),
+    API_NUM("saturation_fraction", api_safety_limits, saturation_fraction, API_HAS_DEF, 0, 1, 0.05,
+            "-"),
+    API_NUM("pressure_height_margin_m", api_safety_limits, pressure_height_margin_m, API_HAS_DEF,
+            -1e5, 1e5, 0, "m"),
+};
+static const api_table safety_table = API_TABLE(safety_rows);
 
 typedef struct sim_in {
   sim_run_config run;
@@ -112,6 +139,7 @@ static const group groups[] = {
     {"/control/moves/*", &scn_move_table},
     {"/control/moves/*/target", &scn_target_table},
     {"/events/*", &scn_event_table},
+    {"/safety", &safety_table},
 };
 #define N_GROUPS ((int)(sizeof groups / sizeof groups[0]))
 
@@ -264,6 +292,7 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
   s->run = sim_default_run_config();
   s->relax = sim_default_relax_config();
   s->initial = API_INITIAL_STATIC_EQUILIBRIUM;
+  s->safety = api_safety_default_limits();
   api_scenario_hash(text, len, s->hash); /* provenance: the bytes as given */
 
   const cJSON *rf[R_N];
@@ -303,6 +332,10 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
   }
   if (rf[R_CTRL]) scn_control(&c, rf[R_CTRL], s, points_ok);
   if (rf[R_EVENTS]) scn_events(&c, rf[R_EVENTS], s);
+  if (rf[R_SAFETY]) {
+    const cJSON *sf[8];
+    api_fields_object(errs, rf[R_SAFETY], "/safety", &safety_table, &s->safety, sf);
+  }
   check_limits(s, points_ok, errs);
 
 done:

@@ -13,6 +13,7 @@
 #include <stddef.h>
 
 #include "api/fields.h"
+#include "api/safety.h"
 #include "sim/control.h"
 #include "sim/run.h"
 #include "sim/statics.h"
@@ -63,6 +64,7 @@ typedef struct api_scenario {
   double *series;            /* owned: t, u, v, w of the wind series, system.wind.series
                                 points here (4 x system.wind.series.n) */
   sim_event_def *events;     /* owned, system.events points here (system.n_events) */
+  api_safety_limits safety;  /* "safety": the thresholds of the result's safety block */
   int has_control;           /* 1 when "control" is present */
   sim_control_def control;   /* winches, controller, target, moves (sim/control.h); line and
                                 point indices resolved */

@@ -208,6 +208,7 @@ typedef struct picture {
   sim_gust_event_def gusts[4];
   double series[64];
   api_role roles[8];
+  api_safety_limits safety;
 } picture;
 
 static void take(const api_scenario *s, picture *p) {
@@ -226,6 +227,7 @@ static void take(const api_scenario *s, picture *p) {
   memcpy(&p->relax, &s->relax, sizeof p->relax);
   p->total_nodes = s->total_nodes;
   p->total_steps = s->total_steps;
+  p->safety = s->safety;
   p->system.points = NULL;
   p->system.lines = NULL;
   p->system.wind.gusts = NULL;
