@@ -51,6 +51,8 @@ typedef struct server_config {
   double min_free_mb;          /* below this free space in data_dir: not ready, runs stop (MB) */
   double data_quota_mb;        /* trajectories + store in data_dir (MB); 0 = no quota */
   int quota_purge;             /* 1: at the quota delete the oldest finished runs; 0: 507 */
+  int batch_max_runs;          /* runs per batch (limit) */
+  int batch_inflight;          /* batch runs queued or running at once; 0 = workers */
 } server_config;
 
 server_config server_default_config(void);
