@@ -130,6 +130,12 @@ int api_channels_describe(const api_scenario *sc, cJSON **out, sim_error *err) {
     case SIM_CH_EXTRA:
       describe_extra(c->name, d, sizeof d, &kind, group, sizeof group);
       break;
+    case SIM_CH_LINE_BROKEN:
+      kind = "line";
+      snprintf(group, sizeof group, "%s", m->lines[c->index].name);
+      snprintf(d, sizeof d, "the broken element of line '%s' (1 from end a; 0 while it is whole)",
+               m->lines[c->index].name);
+      break;
     default:
       snprintf(d, sizeof d, "channel");
       break;
