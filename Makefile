@@ -33,6 +33,11 @@ ifneq ($(SANITIZER),)
   CFLAGS_BASE += -fsanitize=$(SANITIZER) -fno-omit-frame-pointer -fno-sanitize-recover=all
   LDFLAGS += -fsanitize=$(SANITIZER)
 endif
+ifneq ($(findstring thread,$(SANITIZER)),)
+  # gcc instruments the ifunc resolvers of target_clones, which run before the TSan runtime
+  # is up (a segfault at load): the TSan build takes the scalar element loop
+  CFLAGS_BASE += -DSIM_NO_AVX2
+endif
 
 # pkg-config is only asked once the dependency check has passed.
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_NAMES) 2>/dev/null)
@@ -105,7 +110,8 @@ asan:
 	@$(MAKE) --no-print-directory SANITIZER=address,undefined test
 
 # The tests that run the service's threads (HTTP, event streams, workers, store, renders).
-SERVER_TESTS := test_http test_render_http test_store_sqlite test_metrics test_traj
+SERVER_TESTS := test_http test_http_hardening test_jobs test_pool test_server_analysis \
+                test_render_http test_store_sqlite test_metrics test_traj
 tsan: deps
 	@$(MAKE) --no-print-directory SANITIZER=thread tsan-run
 

@@ -24,7 +24,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <poll.h>
 #include <sys/socket.h>
+#include <time.h>
 
 #include <cjson/cJSON.h>
 
@@ -266,9 +268,11 @@ struct req {
   const char *url;
   char *body;
   size_t len, cap;
-  int answered;     /* a response has been queued */
-  int too_large;    /* a chunked body passed the limit: what follows is dropped */
-  size_t discarded; /* bytes dropped since (the connection is closed past DISCARD_MAX_BYTES) */
+  int answered;     /* a response has been queued (or written: raw) */
+  int body_coming;  /* a POST whose body has not been read yet (see write_refusal) */
+  int raw;          /* the answer was written on the socket by write_refusal */
+  size_t discarded; /* body bytes dropped after the answer (see write_refusal) */
+  double refused_s; /* when write_refusal wrote the answer (monotonic s) */
   int prechecked;   /* route, method, auth and size checks done */
   int gzip;         /* the client accepts gzip (Accept-Encoding) */
 };
@@ -388,6 +392,86 @@ static enum MHD_Result reply_json(server *s, struct MHD_Connection *c, req *r, u
   return reply_json_h(s, c, r, code, o, NULL);
 }
 
+/* ---- refusing a request whose body is still coming --------------------------------
+ * libmicrohttpd 0.9.75 cannot queue a response while it receives a body, and a response
+ * queued before the body makes it stop reading and close with the body unread: the kernel
+ * then resets the connection, which can destroy the answer before the client reads it
+ * (curl reports a send error instead of the 413). So an error for a POST whose body is
+ * still coming is written on the socket here, complete (status line, headers, Content-
+ * Length, Connection: close), and the write side is shut (FIN). What the client still
+ * sends is read and dropped (a lingering close, so that the client can read the answer
+ * before a reset: for LINGER_S or up to LINGER_MAX_BYTES, within the body deadline), then
+ * the connection is closed. Clients that read while they send (curl, browsers) stop at
+ * the answer (curl after 1-4 MB on loopback). */
+#define LINGER_S         2.0
+#define LINGER_MAX_BYTES ((size_t)8 << 20)
+
+static double mono_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static enum MHD_Result add_raw_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                      const char *value) {
+  (void)kind;
+  if (strcasecmp(key, "Connection") != 0 && strcasecmp(key, "Content-Length") != 0)
+    fprintf(cls, "%s: %s\r\n", key, value ? value : "");
+  return MHD_YES;
+}
+
+/* Writes resp (its headers; body: the len bytes of body) on r's socket and shuts the write
+ * side; 0 if it all went out. resp is destroyed. */
+static int write_refusal(server *s, struct MHD_Connection *c, req *r, unsigned code,
+                         struct MHD_Response *resp, const char *body, size_t len) {
+  add_cors(s, c, resp);
+  MHD_add_response_header(resp, "X-Aerotether-Version", api_version());
+  char *raw = NULL;
+  size_t raw_len = 0;
+  FILE *f = open_memstream(&raw, &raw_len);
+  if (f) {
+    const char *phrase = MHD_get_reason_phrase_for(code);
+    char date[64];
+    time_t now = time(NULL);
+    struct tm tm;
+    strftime(date, sizeof date, "%a, %d %b %Y %H:%M:%S GMT", gmtime_r(&now, &tm));
+    fprintf(f, "HTTP/1.1 %u %s\r\nDate: %s\r\n", code, phrase && *phrase ? phrase : "Error", date);
+    MHD_get_response_headers(resp, add_raw_header, f);
+    fprintf(f, "Content-Length: %zu\r\nConnection: close\r\n\r\n", len);
+    fwrite(body, 1, len, f);
+    if (fclose(f) != 0) {
+      free(raw);
+      raw = NULL;
+    }
+  }
+  MHD_destroy_response(resp);
+  metrics_http(s->m, method_label(r->method), routes[r->route].path, (int)code);
+  r->answered = r->raw = 1;
+  r->refused_s = mono_s();
+  const union MHD_ConnectionInfo *ci =
+      MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+  int rc = -1;
+  if (ci && raw) {
+    size_t off = 0;
+    struct pollfd pfd = {.fd = ci->connect_fd, .events = POLLOUT};
+    /* a few hundred bytes into an empty send buffer: at most a short wait */
+    for (int tries = 0; off < raw_len && tries < 20; tries++) {
+      ssize_t w = send(ci->connect_fd, raw + off, raw_len - off, MSG_NOSIGNAL);
+      if (w > 0) {
+        off += (size_t)w;
+      } else if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) {
+        poll(&pfd, 1, 50);
+      } else {
+        break;
+      }
+    }
+    if (off == raw_len) rc = 0;
+    shutdown(ci->connect_fd, SHUT_WR);
+  }
+  free(raw);
+  return rc;
+}
+
 /* THE error path: every error response is built here and counted by slug. errs (may be
  * NULL) become "errors": [{<key>: ..., "message": ...}], key "pointer" for body fields,
  * "parameter" for query parameters. hdrs: extra name/value pairs, NULL-terminated. */
@@ -424,11 +508,17 @@ static enum MHD_Result problem(server *s, struct MHD_Connection *c, req *r, unsi
   metrics_problem(s->m, slug);
   SRV_LOG(DEBUG, "%s %s -> %u %s%s%s", method_label(r->method), r->url ? r->url : "", code, slug,
           detail ? ": " : "", detail ? detail : "");
+  if (r->body_coming) r->gzip = 0; /* written as is by write_refusal */
   struct MHD_Response *resp =
       t ? buffer_response(r, t, strlen(t), "application/problem+json") : NULL;
-  free(t);
   for (int i = 0; resp && hdrs && hdrs[i]; i += 2)
     MHD_add_response_header(resp, hdrs[i], hdrs[i + 1]);
+  if (resp && r->body_coming) {
+    int rc = write_refusal(s, c, r, code, resp, t, strlen(t));
+    free(t);
+    return rc == 0 ? MHD_YES : MHD_NO;
+  }
+  free(t);
   return reply(s, c, r, code, resp);
 }
 
@@ -1461,7 +1551,6 @@ static size_t body_limit(const server *s, const req *r) {
     lim = s->cfg.max_sync_body_bytes;
   return lim;
 }
-#define DISCARD_MAX_BYTES ((size_t)1 << 20)
 
 /* Request line and header limits, checked here so that the answer is problem+json:
  * libmicrohttpd answers HTML itself (414, 431) only past its per-connection buffer
@@ -1576,6 +1665,17 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
 
 static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r);
 
+/* A body follows the headers and the client sends it without waiting for a 100 Continue
+ * (with Expect: 100-continue it waits, so an answer queued now is read before any body). */
+static int body_coming(struct MHD_Connection *c) {
+  const char *expect = header(c, "Expect");
+  if (expect && strcasecmp(expect, "100-continue") == 0) return 0;
+  const char *te = header(c, "Transfer-Encoding"), *cl = header(c, "Content-Length");
+  for (const char *p = te; p && *p; p++) /* "chunked" in any case, e.g. "gzip, chunked" */
+    if (strncasecmp(p, "chunked", 7) == 0) return 1;
+  return cl && strtoull(cl, NULL, 10) > 0;
+}
+
 static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const char *url,
                                       const char *method, const char *version,
                                       const char *upload_data, size_t *upload_data_size,
@@ -1598,35 +1698,38 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     if (r->method == M_POST) {
       enum MHD_Result res;
       r->prechecked = 1;
+      r->body_coming = body_coming(c);
       if (precheck(s, c, r, &res)) return res;
       /* a full queue answers 429 before the body is read or parsed */
       if (r->route == R_RUNS && refuse_early(s, c)) return queue_full(s, c, r);
     }
     return MHD_YES;
   }
-  if (r->answered) { /* an early error reply is queued: discard the rest of the body */
+  if (r->answered) { /* refused early: drop the rest of the body (write_refusal) */
+    size_t n = *upload_data_size;
     *upload_data_size = 0;
-    return MHD_YES;
+    r->discarded += n;
+    if (r->raw && n == 0) return MHD_NO; /* the body has ended: close */
+    if (r->discarded <= LINGER_MAX_BYTES && mono_s() - r->refused_s < LINGER_S) return MHD_YES;
+    SRV_LOG(DEBUG, "%s %s: %zu bytes sent after the refusal: connection closed", method, url,
+            r->discarded);
+    return MHD_NO;
   }
   if (*upload_data_size > 0) {
     size_t n = *upload_data_size;
     *upload_data_size = 0;
-    if (r->too_large || r->len + n > body_limit(s, r)) {
-      /* A chunked body passed the limit (one with Content-Length got its 413 before a byte
-       * was read). libmicrohttpd cannot answer in the middle of a body: up to
-       * DISCARD_MAX_BYTES more are read and dropped, so that a body a little over the limit
-       * still gets its 413 at its end; past that the connection is closed. */
-      r->too_large = 1;
+    if (r->len + n > body_limit(s, r)) {
+      /* a chunked body passed the limit (one with Content-Length got its 413 before a byte
+       * was read): refused now, not at its end */
+      char detail[128];
+      snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes", body_limit(s, r));
       free(r->body);
       r->body = NULL;
       r->len = r->cap = 0;
-      r->discarded += n;
-      if (r->discarded <= DISCARD_MAX_BYTES) return MHD_YES;
-      SRV_LOG(DEBUG, "%s %s: chunked body %zu bytes over %zu: connection closed", method, url,
-              r->discarded, body_limit(s, r));
-      metrics_problem(s->m, "body-too-large");
-      metrics_http(s->m, method_label(r->method), routes[r->route].path, 413);
-      return MHD_NO;
+      r->discarded = n;
+      r->body_coming = 1; /* it is flowing (100 Continue or not): written on the socket */
+      return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large",
+                     "Request body too large", detail, NULL, NULL, NULL);
     }
     if (r->len + n + 1 > r->cap) {
       size_t cap = r->cap ? r->cap : 16384;
@@ -1643,12 +1746,7 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     return MHD_YES;
   }
   guard_set_phase(s->guard, socket_ctx(c), GUARD_RESPONSE);
-  if (r->too_large) {
-    char detail[128];
-    snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes", body_limit(s, r));
-    return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large", "Request body too large",
-                   detail, NULL, NULL, NULL);
-  }
+  r->body_coming = 0; /* the whole request is in: answers are queued as usual */
   if (!r->prechecked) {
     enum MHD_Result res;
     r->prechecked = 1;

@@ -8,6 +8,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -993,8 +994,8 @@ static void test_50_concurrent_submissions(void **state) {
 typedef struct sse_crowd {
   CURLM *multi;
   int n;
-  volatile int stop;
-  int finished;
+  atomic_int stop;     /* set by the test thread, read by crowd_main */
+  atomic_int finished; /* streams ended, counted by crowd_main, read by the test thread */
 } sse_crowd;
 
 static size_t discard(char *p, size_t sz, size_t nm, void *u) {
@@ -1006,13 +1007,13 @@ static size_t discard(char *p, size_t sz, size_t nm, void *u) {
 static void *crowd_main(void *arg) {
   sse_crowd *c = arg;
   int running = 1;
-  while (!c->stop && running) {
+  while (!atomic_load(&c->stop) && running) {
     curl_multi_perform(c->multi, &running);
     curl_multi_poll(c->multi, NULL, 0, 50, NULL);
     CURLMsg *m;
     int left;
     while ((m = curl_multi_info_read(c->multi, &left)))
-      if (m->msg == CURLMSG_DONE) c->finished++;
+      if (m->msg == CURLMSG_DONE) atomic_fetch_add(&c->finished, 1);
   }
   return NULL;
 }
@@ -1054,7 +1055,8 @@ static void test_500_idle_sse_clients(void **state) {
   /* wait until they are all connected (as the server counts them), not a fixed time */
   int clients = -1;
   double t0 = now_s();
-  while (clients < CLIENTS && now_s() - t0 < FOLLOW_CEILING_S && crowd.finished == 0) {
+  while (clients < CLIENTS && now_s() - t0 < FOLLOW_CEILING_S &&
+         atomic_load(&crowd.finished) == 0) {
     resp m = get("/metrics");
     char *p = strstr(m.body, "\naerotether_sse_clients ");
     clients = p ? atoi(p + 24) : -1;
@@ -1084,13 +1086,13 @@ static void test_500_idle_sse_clients(void **state) {
   resp c = post(path, NULL);
   resp_free(&c);
   t0 = now_s();
-  while (crowd.finished < CLIENTS && now_s() - t0 < FOLLOW_CEILING_S)
+  while (atomic_load(&crowd.finished) < CLIENTS && now_s() - t0 < FOLLOW_CEILING_S)
     usleep(20000);
-  print_message("      %d/%d streams ended after the cancel in %.2f s\n", crowd.finished, CLIENTS,
-                now_s() - t0);
-  crowd.stop = 1;
+  print_message("      %d/%d streams ended after the cancel in %.2f s\n",
+                atomic_load(&crowd.finished), CLIENTS, now_s() - t0);
+  atomic_store(&crowd.stop, 1);
   pthread_join(th, NULL);
-  assert_int_equal(crowd.finished, CLIENTS);
+  assert_int_equal(atomic_load(&crowd.finished), CLIENTS);
   for (int i = 0; i < CLIENTS; i++) {
     curl_multi_remove_handle(crowd.multi, easy[i]);
     curl_easy_cleanup(easy[i]);

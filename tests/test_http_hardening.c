@@ -423,8 +423,9 @@ static size_t raw_exchange(const char *req, size_t len, char *out, size_t cap) {
 }
 
 /* A too long request target and a too large header section are answered problem+json
- * (before: libmicrohttpd's HTML page); a chunked body far over the limit is cut, not read
- * to its end (before: all 32 MiB were read, then 413). */
+ * (before: libmicrohttpd's HTML page); a chunked body over the limit gets its 413
+ * problem+json as it passes the limit, while the client is still sending (server/http.c
+ * write_refusal). */
 static void test_protocol_errors_problem_json(void **state) {
   fixture *f = *state;
   server_config cfg = base_config(f->dir);
@@ -446,30 +447,50 @@ static void test_protocol_errors_problem_json(void **state) {
   print_message("      20 kB header: %.60s...\n", out);
   assert_non_null(strstr(out, "HTTP/1.1 431"));
   assert_non_null(strstr(out, "headers-too-large"));
-  /* 32 MiB chunked to /v1/validate (limit 1 MiB): the server drops at most 1 MiB past the
-   * limit, then closes (a body a little over gets its 413: test_http) */
+  /* 32 MiB chunked to /v1/validate (limit 1 MiB), read while sent as curl does: the 413
+   * problem+json comes as the body passes the limit (before: nothing came back; the
+   * server read 1 MiB more, then closed) */
   int fd = slow_open(1, "POST /v1/validate HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                         "Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n");
   assert_true(fd >= 0);
-  fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-  struct timeval tv = {10, 0};
-  setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-  size_t chunk = 65536, sent = 0, total = (size_t)32 << 20;
+  size_t chunk = 65536, sent = 0, total = (size_t)32 << 20, got = 0;
   char *buf = malloc(chunk + 32);
   int h = snprintf(buf, 32, "%zx\r\n", chunk);
   memset(buf + h, ' ', chunk);
   memcpy(buf + h + chunk, "\r\n", 2);
   double t0 = now_s();
-  while (sent < total) {
-    ssize_t w = send(fd, buf, (size_t)h + chunk + 2, MSG_NOSIGNAL);
-    if (w <= 0) break;
-    sent += chunk;
+  size_t off = 0, len = (size_t)h + chunk + 2;
+  int eof = 0;
+  while (sent < total && now_s() - t0 < 20 && !eof) {
+    struct pollfd pfd = {.fd = fd, .events = POLLIN | POLLOUT};
+    if (poll(&pfd, 1, 1000) <= 0) continue;
+    if (pfd.revents & (POLLIN | POLLHUP | POLLERR)) {
+      ssize_t rk = recv(fd, out + got, cap - 1 - got, 0);
+      if (rk <= 0)
+        eof = 1;
+      else
+        got += (size_t)rk;
+      out[got] = 0;
+      if (strstr(out, "\r\n\r\n") && strstr(out, "}")) break; /* the whole answer */
+      continue;
+    }
+    if (pfd.revents & POLLOUT) {
+      ssize_t w = send(fd, buf + off, len - off, MSG_NOSIGNAL);
+      if (w <= 0) break;
+      off += (size_t)w;
+      if (off == len) {
+        off = 0;
+        sent += chunk;
+      }
+    }
   }
   double dt = now_s() - t0;
   close(fd);
-  print_message("      chunked 32 MiB upload: the server closed after %.1f MiB were sent "
-                "(%.2f s)\n",
-                (double)sent / 1048576.0, dt);
+  print_message("      chunked 32 MiB upload: answered after %.1f MiB were sent (%.2f s): %.40s\n",
+                (double)sent / 1048576.0, dt, out);
+  assert_non_null(strstr(out, "HTTP/1.1 413"));
+  assert_non_null(strstr(out, "application/problem+json"));
+  assert_non_null(strstr(out, "body-too-large"));
   assert_true(sent < total / 2);
   resp r = get("/metrics");
   assert_non_null(strstr(r.body, "type=\"body-too-large\"} 1"));

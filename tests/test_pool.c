@@ -38,6 +38,14 @@ static void log_run(pool_task *t, void **local) {
   k->saw_cancel = atomic_load(&t->cancel);
 }
 
+/* *n read under the tasks' mutex (the pool's threads append to the order under it). */
+static int count_of(pthread_mutex_t *mu, const int *n) {
+  pthread_mutex_lock(mu);
+  int v = *n;
+  pthread_mutex_unlock(mu);
+  return v;
+}
+
 static void log_done(pool_task *t) {
   atomic_store(&((log_task *)t)->finished, 1);
 }
@@ -89,7 +97,7 @@ static void test_priority_then_fifo(void **state) {
   log_task blocker, k[5];
   init_task(&blocker, 0, POOL_LANE_RUN, POOL_PRIO_NORMAL, order, &n, &mu, &gate);
   assert_int_equal(pool_submit(p, &blocker.task, 0), POOL_OK);
-  while (n == 0)
+  while (count_of(&mu, &n) == 0)
     usleep(1000);
   const int prio[5] = {POOL_PRIO_BATCH, POOL_PRIO_NORMAL, POOL_PRIO_INTERACTIVE, POOL_PRIO_NORMAL,
                        POOL_PRIO_BATCH};
@@ -125,7 +133,7 @@ static void test_bound_per_priority(void **state) {
   log_task blocker, k[6];
   init_task(&blocker, 0, POOL_LANE_RUN, POOL_PRIO_NORMAL, order, &n, &mu, &gate);
   assert_int_equal(pool_submit(p, &blocker.task, 0), POOL_OK);
-  while (n == 0)
+  while (count_of(&mu, &n) == 0)
     usleep(1000);
   for (int i = 0; i < 6; i++)
     init_task(&k[i], i + 1, POOL_LANE_RUN, i < 3 ? POOL_PRIO_NORMAL : POOL_PRIO_BATCH, order, &n,
@@ -190,7 +198,7 @@ static void test_cancel_and_shutdown(void **state) {
     init_task(&k[i], i, POOL_LANE_RUN, POOL_PRIO_NORMAL, order, &n, &mu, &gate);
     assert_int_equal(pool_submit(p, &k[i].task, 0), POOL_OK);
   }
-  while (n < 2)
+  while (count_of(&mu, &n) < 2)
     usleep(1000);
   int first = order[0], second = order[1];
   /* cancel the first running one: it sees the reason and ends at once */
@@ -198,7 +206,7 @@ static void test_cancel_and_shutdown(void **state) {
   wait_finished(&k[first], 2);
   assert_int_equal(k[first].saw_cancel, POOL_CANCEL_USER);
   /* a third task starts on the freed thread, then shutdown */
-  while (n < 3)
+  while (count_of(&mu, &n) < 3)
     usleep(1000);
   pool_shutdown(p);
   assert_int_equal(k[second].saw_cancel, POOL_CANCEL_SHUTDOWN);

@@ -15,6 +15,8 @@
 
 #include <cjson/cJSON.h>
 
+#include "server/http.h"
+#include "server/pool.h"
 #include "server/serve.h"
 #include "tests/http_client.h"
 
@@ -239,7 +241,13 @@ static void test_shutdown_stops_analysis(void **state) {
   fixture *f = start_with(&cfg);
   call c = {.path = "/v1/statics", .body = tether(500, 1, ""), .timeout_s = 30};
   pthread_create(&c.th, NULL, call_main, &c);
-  usleep(700000);
+  /* until the statics runs on the analysis lane (not a fixed time: a sanitizer build
+   * takes seconds to get there) */
+  pool_lane_stats ls = {0};
+  for (double t1 = now_s(); ls.running == 0 && now_s() - t1 < 30; usleep(20000))
+    pool_stats(f->srv->pool, POOL_LANE_ANALYSIS, &ls);
+  assert_int_equal(ls.running, 1);
+  usleep(200000);
   double t0 = now_s();
   server_stop(f->srv);
   f->srv = NULL;
