@@ -1,5 +1,6 @@
 /* server/http.h - the HTTP layer (routes, limits, errors) and the server object it serves.
- * Internal to server/; the public entry points are in server/serve.h. */
+ * Internal to server/; the public entry points are in server/serve.h (which this header does
+ * not include: both take the configuration from server/config.h). */
 #ifndef SERVER_HTTP_H
 #define SERVER_HTTP_H
 
@@ -13,9 +14,11 @@
 #include "server/limits.h"
 #include "server/metrics.h"
 #include "server/render_http.h"
-#include "server/serve.h"
+#include "server/config.h"
 #include "server/sse.h"
 #include "server/store.h"
+
+typedef struct server server; /* also in serve.h (C11 allows the repeat) */
 
 struct server {
   server_config cfg; /* strings below are owned copies */

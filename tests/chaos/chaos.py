@@ -5,7 +5,7 @@ Starts `BIN serve` on a free port with its own data directory and runs, one afte
 other, each bounded in count and time:
   kill9-runs     kill -9 while runs are running, restart, let them finish
   kill9-statics  kill -9 during synchronous statics requests, restart
-  disk-full      --data on a 3 MiB tmpfs (root only; skipped otherwise) filled by
+  disk-full      --data on a 16 MiB tmpfs (root only; skipped otherwise) filled by
                  trajectories, then space freed: runs must end, /readyz must recover
   slowloris      1100 connections from 127.0.0.2-6 trickling a header byte every 2 s
   analysis-flood 8 synchronous statics of a 400-element tether, 0.3 s apart
@@ -19,6 +19,7 @@ attack's availability is under 99 %.
 """
 import http.client
 import json
+import multiprocessing
 import os
 import shutil
 import signal
@@ -31,6 +32,7 @@ import time
 
 BIN = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "build/aerotether")
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+LOG_DIR = tempfile.gettempdir()  # set to the run's directory by main()
 
 
 def scenario(name, duration_s, elements=5, output_dt=0.1):
@@ -63,11 +65,14 @@ def free_port():
 class Server:
     def __init__(self, data, extra=()):
         self.data, self.extra, self.port, self.proc, self.rss_peak_kb = data, list(extra), 0, None, 0
+        # between a kill -9 and the restart's first /healthz; shared with the prober process
+        self.down = multiprocessing.Value("b", 0, lock=False)
+        self.killed_at = multiprocessing.Value("d", 0.0, lock=False)
+        self.restarts_s = []   # kill -9 to healthy again, per restart
 
     def start(self):
         self.port = self.port or free_port()
-        self.log = open(os.path.join(os.path.dirname(self.data.rstrip("/")),
-                                     "server.log"), "a")
+        self.log = open(os.path.join(LOG_DIR, "server.log"), "a")  # never on the tmpfs
         self.proc = subprocess.Popen(
             [BIN, "serve", "--port", str(self.port), "--data", self.data, "--workers", "2",
              "--queue", "8", "--api-dir", os.path.join(ROOT, "api"),
@@ -76,6 +81,9 @@ class Server:
         t0 = time.time()
         while time.time() - t0 < 30:
             if request("GET", "/healthz", port=self.port, timeout=0.5)[0] == 200:
+                if self.down.value:
+                    self.restarts_s.append(time.time() - self.killed_at.value)
+                    self.down.value = 0
                 return
             time.sleep(0.05)
         raise RuntimeError("the server did not start (see server.log)")
@@ -91,6 +99,7 @@ class Server:
 
     def kill9(self):
         self.sample_rss()
+        self.killed_at.value, self.down.value = time.time(), 1
         self.proc.send_signal(signal.SIGKILL)
         self.proc.wait()
 
@@ -120,27 +129,57 @@ def request(method, path, body=None, port=0, timeout=10.0, headers=None):
         return 0, b"", {}
 
 
-class Prober(threading.Thread):
-    """GET /healthz every 50 ms; counts answers within 100 ms."""
+def probe_loop(port, down, killed_at, stop, out):
+    """The prober's process: GET /healthz every 50 ms until stop is set; out = [sent, ok,
+    worst s]. A process of its own, so that the attack's client threads (and their GIL)
+    do not delay the probes."""
+    sent = ok = 0
+    worst = 0.0
+    while not stop.is_set():
+        t0 = time.time()
+        if down.value:
+            time.sleep(0.05)
+            continue
+        code = request("GET", "/healthz", port=port, timeout=1.0)[0]
+        dt = time.time() - t0
+        if down.value or time.time() - killed_at.value < dt + 0.01:
+            continue  # the kill -9 came during this probe
+        sent += 1
+        ok += code == 200 and dt <= 0.1
+        worst = max(worst, dt)
+        out[0], out[1], out[2] = sent, ok, worst
+        time.sleep(max(0.0, 0.05 - dt))
+
+
+class Prober:
+    """GET /healthz every 50 ms (in a process of its own); counts answers within 100 ms.
+    Probes sent while the process is down (between a kill -9 and its restart answering) do
+    not count: the attack is measured while the server is up, the restart time is reported
+    apart. A thread samples the server's RSS meanwhile."""
 
     def __init__(self, srv):
-        super().__init__(daemon=True)
-        self.srv, self.stop, self.sent, self.ok, self.worst = srv, False, 0, 0, 0.0
+        self.srv = srv
+        self.stop = multiprocessing.Event()
+        self.out = multiprocessing.Array("d", 3, lock=False)
+        self.proc = multiprocessing.Process(
+            target=probe_loop, args=(srv.port, srv.down, srv.killed_at, self.stop, self.out),
+            daemon=True)
+        self.rss = threading.Thread(target=self.sample, daemon=True)
 
-    def run(self):
-        while not self.stop:
-            t0 = time.time()
-            code = request("GET", "/healthz", port=self.srv.port, timeout=1.0)[0]
-            dt = time.time() - t0
-            self.sent += 1
-            self.ok += code == 200 and dt <= 0.1
-            self.worst = max(self.worst, dt)
+    def sample(self):
+        while not self.stop.is_set():
             self.srv.sample_rss()
-            time.sleep(max(0.0, 0.05 - dt))
+            time.sleep(0.1)
+
+    def start(self):
+        self.proc.start()
+        self.rss.start()
 
     def result(self):
-        self.stop = True
-        self.join()
+        self.stop.set()
+        self.proc.join(10)
+        self.rss.join()
+        self.sent, self.ok, self.worst = int(self.out[0]), int(self.out[1]), self.out[2]
         return 100.0 * self.ok / max(1, self.sent)
 
 
@@ -153,6 +192,16 @@ def submit(srv, body, timeout=10.0):
     if code == 202:
         accepted.append(json.loads(data)["id"])
     return code, hdr
+
+
+def answer(res):
+    """"code" or "code type" (the problem's type, without its urn prefix)."""
+    code, data, _ = res
+    try:
+        kind = json.loads(data).get("type", "").rsplit(":", 1)[-1]
+    except (ValueError, AttributeError):
+        kind = ""
+    return ("%d %s" % (code, kind)).strip()
 
 
 def status(srv, rid):
@@ -189,7 +238,7 @@ def phase_kill9_runs(srv):
         running = sum(status(srv, r) == "running" for r in accepted[-6:])
         srv.kill9()
         srv.start()
-        return "%d running at the kill -9, restarted" % running
+        return "%d running at the kill -9, restarted in %.2f s" % (running, srv.restarts_s[-1])
     attack("kill9-runs", srv, fn)
 
 
@@ -204,54 +253,73 @@ def phase_kill9_statics(srv):
         time.sleep(1.0)
         srv.kill9()
         srv.start()
-        return "killed during 2 statics of 300 elements"
+        return "killed during 2 statics of 300 elements, restarted in %.2f s" % srv.restarts_s[-1]
     attack("kill9-statics", srv, fn)
 
 
+def fill(path, limit_bytes=None):
+    """Writes zeros to path until the disk is full (or limit_bytes); returns the bytes."""
+    n = 0
+    with open(path, "wb") as f:
+        try:
+            while limit_bytes is None or n < limit_bytes:
+                f.write(b"\0" * 65536)
+                f.flush()
+                n += 65536
+        except OSError:
+            pass
+    return n
+
+
 def phase_disk_full(tmp):
+    """A 16 MiB tmpfs with 7 MiB taken by a filler: two runs (one per worker, so that no
+    queued run fills the disk again once it is freed) writing a trajectory at 1 kHz fill
+    the rest; the storage must turn faulty (runs fail "storage", /readyz 503,
+    submissions 503); deleting the filler must bring it back (ready, runs accepted and
+    finished) without a restart."""
     mnt = os.path.join(tmp, "small")
     os.makedirs(mnt)
     if os.geteuid() != 0 or subprocess.call(
-            ["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", mnt],
+            ["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", mnt],
             stderr=subprocess.DEVNULL) != 0:
         report.append(("disk-full", None, "skipped: cannot mount a tmpfs (needs root)"))
         print("  disk-full       skipped (cannot mount a tmpfs)")
         return
-    srv = Server(os.path.join(mnt, "data"))
+    srv = Server(os.path.join(mnt, "data"), ["--min-free-mb", "1", "--log-level", "info"])
     first = len(accepted)  # this phase's runs live on the tmpfs server only
     finals = []
     try:
         srv.start()
+        filler = os.path.join(mnt, "filler")
+        fill(filler, 7 << 20)
 
         def fn():
             codes = [submit(srv, scenario("chaos-disk-%d" % i, 60.0, elements=20,
-                                          output_dt=0.001))[0] for i in range(4)]
+                                          output_dt=0.001))[0] for i in range(2)]
             t0 = time.time()
-            while time.time() - t0 < 20 and request("GET", "/readyz", port=srv.port)[0] == 200:
+            while time.time() - t0 < 30 and request("GET", "/readyz", port=srv.port)[0] == 200:
                 time.sleep(0.2)
+            t_fault = time.time() - t0
             ready_during = request("GET", "/readyz", port=srv.port)[0]
-            filler = os.path.join(mnt, "filler")
-            with open(filler, "wb") as f:  # whatever is left
-                try:
-                    while True:
-                        f.write(b"\0" * 65536)
-                        f.flush()
-                except OSError:
-                    pass
             late = submit(srv, scenario("chaos-disk-late", 1.0))[0]
-            os.unlink(filler)
-            for r in accepted[first:]:  # the runs of the fault: none may stay unfinished
+            for r in accepted[first:]:  # the runs of the fault: none may stay running
                 t1 = time.time()
-                while time.time() - t1 < 30 and status(srv, r) in ("queued", "running"):
+                while time.time() - t1 < 30 and status(srv, r) == "running":
                     time.sleep(0.2)
+            os.unlink(filler)
             t1 = time.time()
             while time.time() - t1 < 30 and request("GET", "/readyz", port=srv.port)[0] != 200:
                 time.sleep(0.2)
+            t_ready = time.time() - t1
             ready_after = request("GET", "/readyz", port=srv.port)[0]
             after = submit(srv, scenario("chaos-disk-after", 1.0))[0]
-            return ("submits %s, /readyz %d when full, submit on a full disk %d, /readyz %d "
-                    "after freeing, submit after %d" % (codes, ready_during, late, ready_after,
-                                                       after))
+            for r in accepted[first:]:
+                t1 = time.time()
+                while time.time() - t1 < 30 and status(srv, r) in ("queued", "running"):
+                    time.sleep(0.2)
+            return ("submits %s, faulty after %.1f s, /readyz %d when full, submit on a full "
+                    "disk %d, /readyz %d %.1f s after freeing, submit after %d" %
+                    (codes, t_fault, ready_during, late, ready_after, t_ready, after))
         attack("disk-full", srv, fn)
         finals = [status(srv, r) for r in accepted[first:]]
         report[-1] = (report[-1][0], report[-1][1], report[-1][2] + "; states " + ",".join(finals))
@@ -263,9 +331,12 @@ def phase_disk_full(tmp):
     for r, st in zip(accepted[first:], finals):
         if st in ("queued", "running", "lost", "?"):
             stuck_disk.append(r)
+    if "succeeded" not in finals[-1:]:
+        disk_bad.append("the run submitted after the recovery did not succeed")
     del accepted[first:]
 
 
+disk_bad = []
 stuck_disk = []
 
 
@@ -309,7 +380,8 @@ def phase_analysis_flood(srv):
         threads = []
         for _ in range(8):
             t = threading.Thread(target=lambda: res.append(
-                request("POST", "/v1/statics", body, port=srv.port, timeout=60)[0]), daemon=True)
+                answer(request("POST", "/v1/statics", body, port=srv.port, timeout=60))),
+                daemon=True)
             t.start()
             threads.append(t)
             time.sleep(0.3)
@@ -370,11 +442,17 @@ PHASES = {"kill9-runs": phase_kill9_runs, "kill9-statics": phase_kill9_statics,
           "429-flood": phase_429_flood, "big-bodies": phase_big_bodies}
 
 
+def ok_keep_logs():
+    return os.environ.get("CHAOS_KEEP_LOGS") == "1"
+
+
 def main():
     only = sys.argv[3] if len(sys.argv) > 3 and sys.argv[2] == "--only" else None
     if not os.access(BIN, os.X_OK):
         sys.exit("usage: chaos.py BIN (build it first: make)")
     tmp = tempfile.mkdtemp(prefix="aerotether-chaos-")
+    global LOG_DIR
+    LOG_DIR = tmp
     print("chaos: %s, data under %s, load %s" % (BIN, tmp, open("/proc/loadavg").read().strip()))
     srv = Server(os.path.join(tmp, "data"))
     try:
@@ -412,7 +490,16 @@ def main():
     bad = [(n, a) for n, a, _ in report if a is not None and a < 99.0]
     for n, a in bad:
         print("chaos: FAIL %s: health %.2f %% < 99 %%" % (n, a))
-    shutil.rmtree(tmp, ignore_errors=True)
+    for why in disk_bad:
+        print("chaos: FAIL disk-full: %s" % why)
+        bad.append(("disk-full", None))
+    if srv.restarts_s:
+        print("chaos: restarts after kill -9 answered /healthz in %s s" %
+              ", ".join("%.2f" % t for t in srv.restarts_s))
+    if ok_keep_logs():
+        print("chaos: server log kept in %s/server.log" % tmp)
+    else:
+        shutil.rmtree(tmp, ignore_errors=True)
     ok = lost == 0 and stuck == 0 and not bad
     print("chaos: %s" % ("PASS" if ok else "FAIL"))
     sys.exit(0 if ok else 1)
