@@ -974,6 +974,42 @@ static void trace_inset(render_scene *s, const render_input *in, const layout *L
                      RENDER_AX_RIGHT, RENDER_AY_MIDDLE, 0, 0, C_TEXT2, "x right, y up");
 }
 
+static void chart_margins(render_scene *s, const layout *L, const render_opts *o);
+
+/* What the views of the world start from: the layout, the viewport (a chart's margins,
+ * or the 3D view right of a left panel of panel_w_ui UI units, 0 = none), the tension
+ * colour scale, the aerostat point (-1 = none) and its attitude in the wind at it. */
+typedef struct view_base {
+  layout L;
+  double panel_w;               /* left panel (px), 0 = none */
+  int ia;                       /* the aerostat point, -1 = none */
+  double wind[3], eul[3], R[9]; /* wind at the aerostat (m/s), its attitude, rotation */
+} view_base;
+
+enum { VIEW_CHART = -1 };
+
+static void view_begin(render_scene *s, const render_input *in, double panel_w_ui, view_base *v) {
+  const render_opts *o = in->o;
+  v->L = make_layout(s, o);
+  const layout *L = &v->L;
+  s->ui = L->ui;
+  v->panel_w = 0.0;
+  if (panel_w_ui == VIEW_CHART) {
+    chart_margins(s, L, o);
+  } else {
+    v->panel_w = (o->hide & RENDER_HIDE_OVERLAY) ? 0.0 : panel_w_ui * L->ui;
+    s->vp[0] = (int)lrint(v->panel_w + 8.0 * L->ui);
+    s->vp[1] = (int)lrint(L->header_h);
+    s->vp[2] = (int)lrint(s->width - v->panel_w - L->right_w - 16.0 * L->ui);
+    s->vp[3] = (int)lrint(s->height - L->header_h - L->bottom_h);
+  }
+  tension_scale(s, in);
+  v->ia = render_aerostat_point(in->m);
+  render_wind_at_aerostat(in->m, in->st, v->wind);
+  render_attitude(in->m, in->st, v->wind, v->eul);
+  render_euler_matrix(v->eul, v->R);
+}
+
 static int view_system(render_scene *s, const render_input *in, char *err, size_t errlen) {
   (void)err;
   (void)errlen;
@@ -981,19 +1017,11 @@ static int view_system(render_scene *s, const render_input *in, char *err, size_
   const render_state *st = in->st;
   const render_opts *o = in->o;
   const double *pos = st->pos;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  s->vp[0] = (int)lrint(8.0 * L.ui);
-  s->vp[1] = (int)lrint(L.header_h);
-  s->vp[2] = (int)lrint(s->width - L.right_w - 16.0 * L.ui);
-  s->vp[3] = (int)lrint(s->height - L.header_h - L.bottom_h);
-  tension_scale(s, in);
-
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, 0.0, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *R = v.R;
   const double *pa = ia >= 0 ? pos + 3 * m->point_node[ia] : NULL;
   double brad = mesh_radius(in->mesh);
 
@@ -1266,15 +1294,11 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  chart_margins(s, &L, o);
-  tension_scale(s, in);
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, VIEW_CHART, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *R = v.R;
   double a = o->profile_axis_given ? o->profile_azimuth_rad : atan2(m->wind_dir[1], m->wind_dir[0]);
   chart c;
   c.ar[0] = cos(a);
@@ -1420,15 +1444,11 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  chart_margins(s, &L, o);
-  tension_scale(s, in);
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, VIEW_CHART, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *eul = v.eul, *R = v.R;
   const double *pa = ia >= 0 ? st->pos + 3 * m->point_node[ia] : NULL;
   double brad = mesh_radius(in->mesh);
   chart c = {.ar = {1, 0, 0}, .au = {0, 1, 0}};
@@ -1598,23 +1618,17 @@ static int view_attitude(render_scene *s, const render_input *in, char *err, siz
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  int ia = render_aerostat_point(m);
-  if (ia < 0) {
+  if (render_aerostat_point(m) < 0) {
     snprintf(err, errlen, "attitude view: the model has no aerostat point (is_aerostat)");
     return -1;
   }
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  double panel_w = (o->hide & RENDER_HIDE_OVERLAY) ? 0.0 : 318.0 * L.ui;
-  s->vp[0] = (int)lrint(panel_w + 8.0 * L.ui);
-  s->vp[1] = (int)lrint(L.header_h);
-  s->vp[2] = (int)lrint(s->width - panel_w - L.right_w - 16.0 * L.ui);
-  s->vp[3] = (int)lrint(s->height - L.header_h - L.bottom_h);
-  tension_scale(s, in);
-  double wind[3], eul[3], R[9], vel[3] = {0, 0, 0};
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, 318.0, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double panel_w = v.panel_w;
+  const double *wind = v.wind, *eul = v.eul, *R = v.R;
+  double vel[3] = {0, 0, 0};
   if (st->has_velocity) memcpy(vel, st->aerostat_vel, sizeof vel);
   const double *pa = st->pos + 3 * m->point_node[ia];
   double brad = fmax(mesh_radius(in->mesh), 0.5);

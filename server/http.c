@@ -273,8 +273,14 @@ struct req {
   int raw;          /* the answer was written on the socket by write_refusal */
   size_t discarded; /* body bytes dropped after the answer (see write_refusal) */
   double refused_s; /* when write_refusal wrote the answer (monotonic s) */
-  int prechecked;   /* route, method, auth and size checks done */
-  int gzip;         /* the client accepts gzip (Accept-Encoding) */
+  /* the body is checked as it arrives (scan_body), not in one pass at its end */
+  size_t utf8_ok; /* bytes known to be valid UTF-8 */
+  size_t scanned; /* bytes counted for values */
+  size_t values;  /* JSON values so far (json_values) */
+  int in_str;     /* the scan is inside a string */
+  int esc;        /* ... right after a backslash */
+  int prechecked; /* route, method, auth and size checks done */
+  int gzip;       /* the client accepts gzip (Accept-Encoding) */
 };
 
 static void *socket_ctx(struct MHD_Connection *c) {
@@ -1664,6 +1670,8 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
 }
 
 static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r);
+static void scan_body(req *r);
+static enum MHD_Result too_many_values(server *s, struct MHD_Connection *c, req *r);
 
 /* A body follows the headers and the client sends it without waiting for a 100 Continue
  * (with Expect: 100-continue it waits, so an answer queued now is read before any body). */
@@ -1743,6 +1751,11 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     memcpy(r->body + r->len, upload_data, n);
     r->len += n;
     r->body[r->len] = 0;
+    scan_body(r);
+    if (s->cfg.max_json_values > 0 && r->values > (size_t)s->cfg.max_json_values) {
+      r->body_coming = 1; /* refused while it is still coming: written on the socket */
+      return too_many_values(s, c, r);
+    }
     return MHD_YES;
   }
   guard_set_phase(s->guard, socket_ctx(c), GUARD_RESPONSE);
@@ -1756,25 +1769,38 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
   return dispatch(s, c, r);
 }
 
-/* JSON values in text (commas, containers) counted without building a tree: an upper
- * bound of the cJSON items a parse would allocate (about 64 bytes each). */
-static size_t json_values(const char *t, size_t n) {
-  size_t v = 1;
-  int in_str = 0;
-  for (size_t i = 0; i < n; i++) {
-    char ch = t[i];
-    if (in_str) {
-      if (ch == '\\')
-        i++;
+/* JSON values in the body (commas, containers) counted without building a tree, an upper
+ * bound of the cJSON items a parse would allocate (about 64 bytes each), and its UTF-8
+ * checked: both as the body arrives, chunk by chunk, so that no HTTP thread spends one
+ * long stretch on a whole 4 MiB body (its other connections, health probes among them,
+ * would wait) and a body over the value limit is refused before the rest is read. */
+static void scan_body(req *r) {
+  if (r->values == 0) r->values = 1;
+  for (size_t i = r->scanned; i < r->len; i++) {
+    char ch = r->body[i];
+    if (r->in_str) {
+      if (r->esc)
+        r->esc = 0;
+      else if (ch == '\\')
+        r->esc = 1;
       else if (ch == '"')
-        in_str = 0;
+        r->in_str = 0;
     } else if (ch == '"') {
-      in_str = 1;
+      r->in_str = 1;
     } else if (ch == ',' || ch == '[' || ch == '{') {
-      v++;
+      r->values++;
     }
   }
-  return v;
+  r->scanned = r->len;
+  r->utf8_ok += utf8_valid_prefix(r->body + r->utf8_ok, r->len - r->utf8_ok);
+}
+
+static enum MHD_Result too_many_values(server *s, struct MHD_Connection *c, req *r) {
+  char detail[160];
+  snprintf(detail, sizeof detail, "the body holds %s%zu JSON values; the limit is %ld",
+           r->body_coming ? "over " : "about ", r->values, s->cfg.max_json_values);
+  return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "too-many-values", "Too many JSON values",
+                 detail, NULL, NULL, NULL);
 }
 
 /* A whole body has arrived: it must be UTF-8 and hold at most --max-json-values values;
@@ -1782,7 +1808,7 @@ static size_t json_values(const char *t, size_t n) {
  * bounds the memory of the cJSON trees in flight. */
 #define BIG_BODY_BYTES ((size_t)64 * 1024)
 static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r) {
-  size_t ok = utf8_valid_prefix(r->body, r->len);
+  size_t ok = r->utf8_ok; /* scan_body stopped at the first byte that did not complete */
   if (ok != r->len) {
     api_errors e = {0};
     api_errors_add(&e, "", "the body is not valid UTF-8 at byte %zu (0x%02x)", ok,
@@ -1790,14 +1816,8 @@ static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r
     return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "invalid-utf8", "Body is not UTF-8",
                    "JSON text must be UTF-8 (RFC 8259)", &e, "pointer", NULL);
   }
-  size_t values = json_values(r->body, r->len);
-  if (s->cfg.max_json_values > 0 && values > (size_t)s->cfg.max_json_values) {
-    char detail[160];
-    snprintf(detail, sizeof detail, "the body holds about %zu JSON values; the limit is %ld",
-             values, s->cfg.max_json_values);
-    return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "too-many-values", "Too many JSON values",
-                   detail, NULL, NULL, NULL);
-  }
+  if (s->cfg.max_json_values > 0 && r->values > (size_t)s->cfg.max_json_values)
+    return too_many_values(s, c, r);
   int big = r->len > BIG_BODY_BYTES;
   if (big && atomic_fetch_add(&s->big_parses, 1) >= s->cfg.max_big_parses) {
     atomic_fetch_sub(&s->big_parses, 1);

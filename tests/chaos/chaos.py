@@ -9,8 +9,8 @@ other, each bounded in count and time:
                  trajectories, then space freed: runs must end, /readyz must recover
   slowloris      1100 connections from 127.0.0.2-6 trickling a header byte every 2 s
   analysis-flood 8 synchronous statics of a 400-element tether, 0.3 s apart
-  429-flood      300 submissions as fast as 8 clients can send them (queue 8)
-  big-bodies     16 clients each sending three 4 MiB bodies of 2 million numbers
+  429-flood      8 clients submitting as fast as they are answered for 8 s (queue 8)
+  big-bodies     16 clients each sending three bodies just under 4 MiB of 2 million numbers
 `chaos.py BIN --only PHASE` runs one phase (with its own RSS peak), e.g. to compare binaries.
 During each, a prober GETs /healthz every 50 ms; availability = probes answered 200 within
 100 ms. At the end every accepted run is looked up: lost = 404, stuck = not finished.
@@ -399,8 +399,12 @@ def phase_429_flood(srv):
         lock = threading.Lock()
         body = scenario("chaos-429", 2.0)
 
+        t_end = time.time() + 8.0
+
         def client():
-            for _ in range(300 // 8):
+            for _ in range(1000):  # as fast as it answers, for 8 s
+                if time.time() > t_end:
+                    break
                 code, hdr = submit(srv, body)
                 with lock:
                     codes[code] = codes.get(code, 0) + 1
@@ -417,7 +421,8 @@ def phase_429_flood(srv):
 
 def phase_big_bodies(srv):
     def fn():
-        body = b'{"name":"big","pad":[' + b",".join([b"0"] * (2 * 1024 * 1024 - 16)) + b"]}"
+        # just under --max-body (4 MiB): read whole, then refused by its value count
+        body = b'{"name":"big","pad":[' + b",".join([b"0"] * (2 * 1024 * 1024 - 4096)) + b"]}"
         codes = {}
         lock = threading.Lock()
 
