@@ -152,6 +152,9 @@ $(BUILD)/bench_speed: $(BUILD)/tests/bench/bench_speed.o $(BUILD)/tests/models.o
                       $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
+$(BUILD)/bench_batch: $(BUILD)/tests/bench/bench_batch.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
 bench-instr: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
@@ -159,11 +162,12 @@ bench-instr: deps
 	sh tools/bench_instr.sh $(BUILD)/bench_instr 10 30 100
 
 bench: deps
-	@$(MAKE) --no-print-directory $(BUILD)/bench $(BUILD)/bench_wind $(BUILD)/bench_render $(BUILD)/bench_speed $(BIN)
+	@$(MAKE) --no-print-directory $(BUILD)/bench $(BUILD)/bench_wind $(BUILD)/bench_render $(BUILD)/bench_speed $(BUILD)/bench_batch $(BIN)
 	$(BUILD)/bench
 	$(BUILD)/bench_speed
 	$(BUILD)/bench_wind
 	$(BUILD)/bench_render
+	$(BUILD)/bench_batch
 	@command -v wrk >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && apt-get install -y -qq wrk >/dev/null; } || true
 	sh tests/bench/bench_http.sh $(BIN)
 

@@ -38,6 +38,7 @@
 #include "api/spectrum.h"
 #include "render/render.h"
 #include "server/analysis.h"
+#include "server/batch_http.h"
 #include "server/limits.h"
 #include "server/log.h"
 #include "server/gzip.h"
@@ -70,6 +71,7 @@ typedef enum {
   R_SPECTRUM,
   R_TRAJ,
   R_RENDER,
+  R_BATCH,
   R_COUNT
 } route_kind;
 
@@ -101,6 +103,7 @@ static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r);
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r);
+static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r);
 
 /* THE route table: dispatch, the Allow header, 405, the token rule and the metrics label
  * all come from here; a new route is a row (and an enum value).
@@ -140,6 +143,7 @@ static const route_def routes[R_COUNT] = {
     [R_SPECTRUM] = {"/v1/runs/{id}/spectrum", NULL, h_spectrum, NULL, NULL, 0},
     [R_TRAJ] = {"/v1/runs/{id}/trajectory", NULL, h_trajectory, NULL, NULL, 0},
     [R_RENDER] = {"/v1/runs/{id}/render/{view}.png", NULL, h_render, NULL, NULL, 0},
+    [R_BATCH] = {"/v1/batches...", NULL, h_batch, h_batch, NULL, M_POST}, /* server/batch_http.c */
 };
 
 static unsigned route_methods(const route_def *rd) {
@@ -1430,6 +1434,17 @@ static enum MHD_Result h_statics(server *s, struct MHD_Connection *c, req *r) {
 
 static enum MHD_Result h_stability(server *s, struct MHD_Connection *c, req *r) {
   return h_analysis(s, c, r, ANALYSIS_STABILITY);
+}
+
+/* /v1/batches...: server/batch_http.c answers; errors go through problem() here. */
+static enum MHD_Result h_batch(server *s, struct MHD_Connection *c, req *r) {
+  bhttp_out o;
+  bhttp_handle(s->batches, c, r->method == M_POST, r->url, r->body, r->len, &o);
+  if (!o.slug) return reply(s, c, r, o.code, o.resp);
+  enum MHD_Result rc = problem(s, c, r, o.code, o.slug, o.title, o.detail[0] ? o.detail : NULL,
+                               o.errs, o.err_key, NULL);
+  free(o.errs);
+  return rc;
 }
 
 /* The handler of the request's method (precheck has answered 404 and 405). */

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "server/analysis.h"
+#include "server/batch_http.h"
 #include "server/http.h"
 #include "server/log.h"
 #include "server/retention.h"
@@ -20,7 +21,9 @@ static char *dup_or_null(const char *s) {
 
 static void server_free(server *s) {
   if (!s) return;
-  pool_free(s->pool); /* first: its threads use everything below */
+  batch_mgr_free(s->batch); /* its feeder submits to the pool */
+  bhttp_free(s->batches);
+  pool_free(s->pool); /* then: its threads use everything below */
   jobs_free(s->jobs);
   guard_free(s->guard);
   rhttp_pool_free(s->render);
@@ -189,6 +192,20 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
     server_free(s);
     return -1;
   }
+  char examples[4200];
+  snprintf(examples, sizeof examples, "%s/examples", s->api_dir);
+  batch_mgr_config bc = {.examples_dir = examples,
+                         .max_runs = s->cfg.batch_max_runs,
+                         .inflight =
+                             s->cfg.batch_inflight > 0 ? s->cfg.batch_inflight : s->cfg.workers,
+                         .tick_s = 0.05};
+  s->batch = batch_mgr_create(&bc, s->st, s->jobs, err, errlen);
+  s->batches = s->batch ? bhttp_create(s->batch) : NULL;
+  if (!s->batches) {
+    if (s->batch) snprintf(err, errlen, "out of memory");
+    server_free(s);
+    return -1;
+  }
   if (http_start(s, err, errlen)) {
     server_free(s);
     return -1;
@@ -210,11 +227,13 @@ void server_stop(server *s) {
    * a worker that takes the listen socket out of its epoll set (at the connection limit)
    * and then aborts the process ("Failed to remove listen FD from epoll set", seen in a
    * test teardown). */
+  batch_mgr_stop(s->batch); /* no more batch submissions while the workers stop */
   jobs_stop(s->jobs);
   /* running runs go back to queued; queued and running renders and analyses answer 503
    * and resume their connections (MHD must not stop with suspended ones) */
   pool_shutdown(s->pool);
   sse_hub_shutdown(s->hub);
+  bhttp_shutdown(s->batches); /* ends the batch event streams */
   if (s->d) MHD_stop_daemon(s->d);
   s->d = NULL;
   server_free(s);
