@@ -17,9 +17,12 @@ PORT     ?= 8080
 PKGS     := libcjson:libcjson-dev cmocka:libcmocka-dev libmicrohttpd:libmicrohttpd-dev \
             sqlite3:libsqlite3-dev libcurl:libcurl4-openssl-dev osmesa:libosmesa6-dev \
             libpng:libpng-dev freetype2:libfreetype-dev lapacke:liblapacke-dev \
-            nettle:nettle-dev zlib:zlib1g-dev
-# Files that must exist (path:Debian package).
-FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core
+            nettle:nettle-dev zlib:zlib1g-dev libpq:libpq-dev
+# Files that must exist (path:Debian package). PostgreSQL's server: the tests start one
+# (tests/pgtest.c); python3-yaml: the deploy lint (tools/lint_deploy.py).
+FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core \
+            /usr/lib/postgresql/15/bin/initdb:postgresql \
+            /usr/lib/python3/dist-packages/yaml/__init__.py:python3-yaml
 PKG_NAMES := $(foreach p,$(PKGS),$(word 1,$(subst :, ,$(p))))
 
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
@@ -38,7 +41,7 @@ endif
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_NAMES) 2>/dev/null)
 # libOSMesa is not linked: render/gl_osmesa.c dlopens it at the first render context, so
 # the commands that never render do not load the GL stack (its headers are still needed).
-PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib 2>/dev/null) -ldl
+PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib libpq 2>/dev/null) -ldl
 CURL_LIBS  = $(shell pkg-config --libs libcurl 2>/dev/null)
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null) $(CURL_LIBS)
 
@@ -94,7 +97,7 @@ $(BIN): $(BUILD)/server/main.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
-                  $(BUILD)/tests/http_client.o $(BUILD)/libaerotether.a
+                  $(BUILD)/tests/http_client.o $(BUILD)/tests/pgtest.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 test: deps
@@ -105,7 +108,7 @@ asan:
 	@$(MAKE) --no-print-directory SANITIZER=address,undefined test
 
 # The tests that run the service's threads (HTTP, event streams, workers, store, renders).
-SERVER_TESTS := test_http test_render_http test_store_sqlite test_metrics test_traj
+SERVER_TESTS := test_http test_render_http test_store test_metrics test_traj
 tsan: deps
 	@$(MAKE) --no-print-directory SANITIZER=thread tsan-run
 

@@ -11,7 +11,7 @@ FROM debian:12-slim AS build
 RUN apt-get update && apt-get install -y --no-install-recommends \
       build-essential pkg-config libcjson-dev libcmocka-dev libmicrohttpd-dev \
       libsqlite3-dev libcurl4-openssl-dev libosmesa6-dev libpng-dev libfreetype-dev \
-      liblapacke-dev nettle-dev zlib1g-dev fonts-dejavu-core \
+      liblapacke-dev nettle-dev zlib1g-dev libpq-dev fonts-dejavu-core \
     && rm -rf /var/lib/apt/lists/*
 # the version shown by --version, /healthz and the images (no git in this stage):
 #   docker build --build-arg VERSION="$(git describe --always --dirty)" ...
@@ -24,7 +24,7 @@ FROM debian:12-slim
 # libosmesa6 is not linked but dlopened by the first render (render/gl_osmesa.c)
 RUN apt-get update && apt-get install -y --no-install-recommends \
       libcjson1 libmicrohttpd12 libsqlite3-0 libosmesa6 libpng16-16 libfreetype6 \
-      liblapacke libnettle8 zlib1g fonts-dejavu-core curl ca-certificates \
+      liblapacke libnettle8 zlib1g libpq5 fonts-dejavu-core curl ca-certificates \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --home-dir /var/lib/aerotether --create-home aerotether
 COPY --from=build /src/build/aerotether /usr/local/bin/aerotether

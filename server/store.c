@@ -13,12 +13,23 @@ int run_state_from_name(const char *name) {
   return -1;
 }
 
-static const store_type *const store_types[] = {&store_sqlite_type};
+static const store_type *const store_types[] = {&store_sqlite_type, &store_pg_type};
 
 const store_type *store_type_by_name(const char *name) {
   for (size_t i = 0; i < sizeof store_types / sizeof store_types[0]; i++)
     if (strcmp(store_types[i]->name, name) == 0) return store_types[i];
   return NULL;
+}
+
+const store_type *store_type_for_location(const char *location) {
+  if (location && (strncmp(location, "postgres://", 11) == 0 ||
+                   strncmp(location, "postgresql://", 13) == 0))
+    return &store_pg_type;
+  return &store_sqlite_type;
+}
+
+int store_shared(const store *s) {
+  return s && s->type->claim != NULL;
 }
 
 int store_open(const store_type *t, const char *location, store **out, char *err, size_t errlen) {
@@ -66,6 +77,56 @@ int store_ids_in_state(store *s, run_state st, char (*ids)[STORE_ID_LEN], int ma
 }
 int store_purge(store *s, double before_s, char (*ids)[STORE_ID_LEN], int max, int *n) {
   return s->type->purge(s, before_s, ids, max, n);
+}
+
+int store_claim(store *s, const char *replica, const char *owner, double now_s, double lease_s,
+                store_run *out) {
+  return s->type->claim ? s->type->claim(s, replica, owner, now_s, lease_s, out) : STORE_EIO;
+}
+int store_transition_fenced(store *s, const char *id, run_state from, run_state to, double now_s,
+                            const char *result, const char *error, const char *ev_type,
+                            const char *ev_data, long long token) {
+  if (s->type->transition_fenced)
+    return s->type->transition_fenced(s, id, from, to, now_s, result, error, ev_type, ev_data,
+                                      token);
+  return token ? STORE_EIO
+               : s->type->transition(s, id, from, to, now_s, result, error, ev_type, ev_data);
+}
+int store_append_event_fenced(store *s, const char *id, const char *type, const char *data,
+                              long long token, long long *seq) {
+  if (s->type->append_event_fenced)
+    return s->type->append_event_fenced(s, id, type, data, token, seq);
+  return token ? STORE_EIO : s->type->append_event(s, id, type, data, seq);
+}
+int store_renew(store *s, const char *id, long long token, double now_s, double lease_s,
+                double fraction, double sim_t_s, int *cancel) {
+  return s->type->renew ? s->type->renew(s, id, token, now_s, lease_s, fraction, sim_t_s, cancel)
+                        : STORE_EIO;
+}
+int store_expired(store *s, double now_s, char (*ids)[STORE_ID_LEN], int max, int *n) {
+  *n = 0;
+  return s->type->expired ? s->type->expired(s, now_s, ids, max, n) : STORE_OK;
+}
+int store_chunk_put(store *s, const char *id, long long token, int idx, double t0_s, double t1_s,
+                    long raw_len, const void *data, size_t len) {
+  return s->type->chunk_put ? s->type->chunk_put(s, id, token, idx, t0_s, t1_s, raw_len, data, len)
+                            : STORE_EIO;
+}
+int store_chunk_clear(store *s, const char *id, long long token) {
+  return s->type->chunk_clear ? s->type->chunk_clear(s, id, token) : STORE_EIO;
+}
+int store_chunks(store *s, const char *id, int from, int max, store_chunk *out, int *n) {
+  *n = 0;
+  return s->type->chunks ? s->type->chunks(s, id, from, max, out, n) : STORE_NOTFOUND;
+}
+void store_chunks_clear(store_chunk *c, int n) {
+  for (int i = 0; i < n; i++) {
+    free(c[i].data);
+    c[i].data = NULL;
+  }
+}
+int store_ping(store *s) {
+  return s->type->ping ? s->type->ping(s) : 0;
 }
 
 void store_run_clear(store_run *r) {

@@ -37,6 +37,8 @@ enum {
   STORE_OK = 0,
   STORE_NOTFOUND = 1, /* no such run */
   STORE_CONFLICT = 2, /* the run is not in the state the update requires; or duplicate key */
+  STORE_FENCED = 3,   /* the write carried a lease token that is no longer the run's (shared
+                       * queue: another worker has claimed the run since) */
   STORE_EIO = -1      /* backend failure (logged) */
 };
 
@@ -57,7 +59,16 @@ typedef struct store_run {
   char *scenario;                          /* scenario JSON text (owned; NULL when not loaded) */
   char *result; /* summary JSON text (owned; NULL if none or not loaded) */
   char *error;  /* error JSON text (owned; NULL if none) */
+  /* shared-queue backends (PostgreSQL); zero / "" elsewhere */
+  int priority;          /* pool_priority given at insert (claims: lowest first, then seq) */
+  char replica[64];      /* replica that claimed it last ("" = never claimed by a replica) */
+  long long lease_token; /* fencing token: incremented by every claim */
+  double lease_expires_s; /* unix time (s) the current claim's lease runs out */
 } store_run;
+
+/* A token for store_transition_fenced: the run's lease must have expired (the run is taken
+ * away from a worker presumed dead; its token is bumped so its late writes are fenced). */
+#define STORE_TOKEN_EXPIRED (-1LL)
 
 typedef struct store_event {
   long long seq; /* 1, 2, ... per run: the SSE event id */
@@ -66,6 +77,15 @@ typedef struct store_event {
 } store_event;
 
 typedef struct store store;
+
+/* A compressed piece of a run's trajectory (shared stores): rows t0_s..t1_s. */
+typedef struct store_chunk {
+  int idx;
+  double t0_s, t1_s;
+  long raw_len;  /* bytes once decompressed */
+  void *data;    /* compressed bytes (owned) */
+  size_t len;
+} store_chunk;
 
 typedef struct store_type {
   const char *name;
@@ -102,6 +122,40 @@ typedef struct store_type {
   /* Deletes terminal runs finished before before_s; *n gets how many. ids (up to max)
    * are returned so the caller can delete their files. */
   int (*purge)(store *s, double before_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+
+  /* ---- the shared queue (NULL in backends without one: sqlite) ----
+   * Claims the queued run of lowest priority value, oldest first (SELECT ... FOR UPDATE
+   * SKIP LOCKED): running, attempts + 1, started = now_s, replica, lease owner, lease until
+   * now_s + lease_s, lease_token + 1. *out (full) gets the claimed run. STORE_NOTFOUND when
+   * nothing is queued. */
+  int (*claim)(store *s, const char *replica, const char *owner, double now_s, double lease_s,
+               store_run *out);
+  /* store_transition, but a running run's lease token must be token (token > 0), or its
+   * lease must have expired by now_s (STORE_TOKEN_EXPIRED; the token is bumped); 0 = no
+   * condition. STORE_FENCED when the token does not hold. */
+  int (*transition_fenced)(store *s, const char *id, run_state from, run_state to,
+                           double now_s, const char *result, const char *error,
+                           const char *ev_type, const char *ev_data, long long token);
+  /* Appends an event if token is the running run's (0 = unconditional). */
+  int (*append_event_fenced)(store *s, const char *id, const char *type, const char *data,
+                             long long token, long long *seq);
+  /* Extends the lease of a running run to now_s + lease_s and, when fraction >= 0, sets
+   * the progress; *cancel (may be NULL) gets cancel_requested. STORE_FENCED when token is
+   * no longer the run's or the run is no longer running. */
+  int (*renew)(store *s, const char *id, long long token, double now_s, double lease_s,
+               double fraction, double sim_t_s, int *cancel);
+  /* Ids of running runs whose lease ran out before now_s, oldest first, at most max. */
+  int (*expired)(store *s, double now_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+  /* Trajectory chunks (opaque compressed bytes; server/traj_db.c): put one (fenced by
+   * token like the events), delete every chunk of a run (fenced), read up to max chunks
+   * with index >= from, in order (*out: data owned by the caller, free with
+   * store_chunks_clear). */
+  int (*chunk_put)(store *s, const char *id, long long token, int idx, double t0_s,
+                   double t1_s, long raw_len, const void *data, size_t len);
+  int (*chunk_clear)(store *s, const char *id, long long token);
+  int (*chunks)(store *s, const char *id, int from, int max, store_chunk *out, int *n);
+  /* 0 when the database answers. */
+  int (*ping)(store *s);
 } store_type;
 
 struct store {
@@ -109,9 +163,15 @@ struct store {
 };
 
 extern const store_type store_sqlite_type;
+extern const store_type store_pg_type;
 
-/* Backend by name ("sqlite"), NULL if unknown. */
+/* Backend by name ("sqlite", "postgres"), NULL if unknown. */
 const store_type *store_type_by_name(const char *name);
+/* The backend of a --store value: "postgres://..." / "postgresql://..." is PostgreSQL (the
+ * value is the libpq connection URL), anything else a SQLite data directory. */
+const store_type *store_type_for_location(const char *location);
+/* 1 when the backend is a shared queue (several replicas claim from it). */
+int store_shared(const store *s);
 
 int store_open(const store_type *t, const char *location, store **out, char *err, size_t errlen);
 void store_close(store *s);
@@ -131,6 +191,23 @@ int store_events(store *s, const char *id, long long after, int max, store_event
 int store_count(store *s, long counts[RUN_STATE_COUNT]);
 int store_ids_in_state(store *s, run_state st, char (*ids)[STORE_ID_LEN], int max, int *n);
 int store_purge(store *s, double before_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+
+int store_claim(store *s, const char *replica, const char *owner, double now_s, double lease_s,
+                store_run *out);
+int store_transition_fenced(store *s, const char *id, run_state from, run_state to, double now_s,
+                            const char *result, const char *error, const char *ev_type,
+                            const char *ev_data, long long token);
+int store_append_event_fenced(store *s, const char *id, const char *type, const char *data,
+                              long long token, long long *seq);
+int store_renew(store *s, const char *id, long long token, double now_s, double lease_s,
+                double fraction, double sim_t_s, int *cancel);
+int store_expired(store *s, double now_s, char (*ids)[STORE_ID_LEN], int max, int *n);
+int store_chunk_put(store *s, const char *id, long long token, int idx, double t0_s, double t1_s,
+                    long raw_len, const void *data, size_t len);
+int store_chunk_clear(store *s, const char *id, long long token);
+int store_chunks(store *s, const char *id, int from, int max, store_chunk *out, int *n);
+void store_chunks_clear(store_chunk *c, int n);
+int store_ping(store *s);
 
 /* Frees the owned strings of a run / of n events (the structs themselves are the
  * caller's). */

@@ -13,6 +13,10 @@
  *        created, started, finished, fraction, sim_t, attempts, cancel_requested,
  *        scenario, result, error)
  *   events(run_id, seq, type, data, created; PK (run_id, seq))
+ * Versioned migrations after that base schema (the same table as PostgreSQL's,
+ * server/store_pg.c): schema_migrations(version, applied); version 1 is the base schema
+ * above (files made before the table existed count as version 1), version 2 adds
+ * runs.priority and runs.replica (the shared store's columns; replica stays '' here).
  */
 #include <errno.h>
 #include <pthread.h>
@@ -50,6 +54,12 @@ static const char schema_sql[] =
     " run_id TEXT NOT NULL, seq INTEGER NOT NULL, type TEXT NOT NULL, data TEXT NOT NULL,"
     " created REAL NOT NULL DEFAULT 0, PRIMARY KEY(run_id, seq)) WITHOUT ROWID;"
     "PRAGMA user_version = 1;";
+
+/* Migrations after version 1, in order (version = index + 2). */
+static const char *const sq_migrations[] = {
+    "ALTER TABLE runs ADD COLUMN priority INTEGER NOT NULL DEFAULT 1;"
+    "ALTER TABLE runs ADD COLUMN replica TEXT NOT NULL DEFAULT '';",
+};
 
 static sqlite_store *S(store *s) {
   return (sqlite_store *)s;
@@ -109,6 +119,32 @@ static double now_unix(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* Records version 1 (the base schema) and applies the later migrations not yet applied, each
+ * in a transaction with its row in schema_migrations. */
+static int migrate(sqlite_store *s) {
+  if (exec(s, "CREATE TABLE IF NOT EXISTS schema_migrations("
+              " version INTEGER PRIMARY KEY, applied REAL NOT NULL);"
+              "INSERT OR IGNORE INTO schema_migrations VALUES(1, (julianday('now') - 2440587.5) * 86400.0);"))
+    return STORE_EIO;
+  sqlite3_stmt *st = prep(s, "SELECT MAX(version) FROM schema_migrations");
+  if (!st) return STORE_EIO;
+  int have = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
+  sqlite3_finalize(st);
+  int last = 1 + (int)(sizeof sq_migrations / sizeof sq_migrations[0]);
+  for (int v = have + 1; v <= last; v++) {
+    char rec[128];
+    snprintf(rec, sizeof rec, "INSERT INTO schema_migrations VALUES(%d, (julianday('now') - 2440587.5) * 86400.0);",
+             v);
+    if (exec(s, "BEGIN IMMEDIATE")) return STORE_EIO;
+    if (exec(s, sq_migrations[v - 2]) || exec(s, rec) || exec(s, "COMMIT")) {
+      exec(s, "ROLLBACK");
+      return STORE_EIO;
+    }
+    SRV_LOG(INFO, "store: SQLite schema migrated to version %d", v);
+  }
+  return STORE_OK;
+}
+
 static int sq_open(const char *location, store **out, char *err, size_t errlen) {
   *out = NULL;
   if (mkdir(location, 0755) != 0 && errno != EEXIST) {
@@ -135,7 +171,7 @@ static int sq_open(const char *location, store **out, char *err, size_t errlen) 
   }
   sqlite3_busy_timeout(s->db, 5000);
   if (exec(s, "PRAGMA journal_mode=WAL;") || exec(s, "PRAGMA synchronous=NORMAL;") ||
-      exec(s, "PRAGMA foreign_keys=ON;") || exec(s, schema_sql)) {
+      exec(s, "PRAGMA foreign_keys=ON;") || exec(s, schema_sql) || migrate(s)) {
     snprintf(err, errlen, "cannot initialise '%s': %s", path, sqlite3_errmsg(s->db));
     sqlite3_close(s->db);
     pthread_mutex_destroy(&s->mu);
@@ -177,8 +213,8 @@ static int sq_insert(store *base, const store_run *r, const char *ev_type, const
   pthread_mutex_lock(&s->mu);
   int out = STORE_EIO;
   if (exec(s, "BEGIN IMMEDIATE")) goto done;
-  sqlite3_stmt *st = prep(s, "INSERT INTO runs(id, state, name, hash, idem_key, created, scenario)"
-                             " VALUES(?, ?, ?, ?, ?, ?, ?)");
+  sqlite3_stmt *st = prep(s, "INSERT INTO runs(id, state, name, hash, idem_key, created, scenario,"
+                             " priority) VALUES(?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st) goto rollback;
   sqlite3_bind_text(st, 1, r->id, -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st, 2, run_state_names[r->state], -1, SQLITE_STATIC);
@@ -187,6 +223,7 @@ static int sq_insert(store *base, const store_run *r, const char *ev_type, const
   bind_text(st, 5, r->idem_key[0] ? r->idem_key : NULL);
   sqlite3_bind_double(st, 6, r->created_s);
   bind_text(st, 7, r->scenario ? r->scenario : "");
+  sqlite3_bind_int(st, 8, r->priority);
   int rc = sqlite3_step(st);
   sqlite3_finalize(st);
   if (rc == SQLITE_CONSTRAINT) {
