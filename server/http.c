@@ -38,6 +38,7 @@
 #include "server/analysis.h"
 #include "server/limits.h"
 #include "server/log.h"
+#include "server/traj_db.h"
 #include "server/gzip.h"
 #include "server/retention.h"
 #include "server/traj.h"
@@ -505,6 +506,7 @@ static cJSON *run_json(const store_run *r) {
   else
     cJSON_AddNullToObject(o, "error");
   if (r->idem_key[0]) cJSON_AddStringToObject(o, "idempotency_key", r->idem_key);
+  if (r->replica[0]) cJSON_AddStringToObject(o, "replica", r->replica);
   cJSON *l = cJSON_AddObjectToObject(o, "links");
   char b[160];
   snprintf(b, sizeof b, "/v1/runs/%s", r->id);
@@ -941,6 +943,7 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r) {
   store_run_clear(&run);
   char path[4200], msg[300];
   snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, r->param);
+  if (run_state_terminal(st)) traj_db_fetch(s->st, r->param, path); /* ran on another replica */
   cJSON *o = NULL;
   rc = st == RUN_QUEUED ? API_SPECTRUM_ENOFILE
                         : api_spectrum(path, names, n, (int)nseg, &o, msg, sizeof msg);
@@ -1060,6 +1063,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   store_run_clear(&run);
   char path[4200];
   snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, r->param);
+  if (run_state_terminal(st)) traj_db_fetch(s->st, r->param, path); /* ran on another replica */
   traj_reader *tr = NULL;
   char msg[300];
   rc = st == RUN_QUEUED ? TRAJ_ENOFILE : traj_open(path, &q, &tr, msg, sizeof msg);
@@ -1180,6 +1184,11 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
     return problem(s, c, r, MHD_HTTP_CONFLICT, "no-sample", "No sample yet",
                    "the run is queued and has no sampled state yet", NULL, NULL, hdrs);
   }
+  if (run_state_terminal(run.state)) { /* it may have run on another replica */
+    char path[4200];
+    snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, run.id);
+    traj_db_fetch(s->st, run.id, path);
+  }
   r->job = rhttp_job_new(run.id, run.scenario, run_state_terminal(run.state), &p);
   store_run_clear(&run);
   if (!r->job) return internal_error(s, c, r, "out of memory");
@@ -1246,7 +1255,7 @@ static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r) {
                    s->stopping ? "the server is stopping" : "the store does not answer", NULL, NULL,
                    NULL);
   char why[320];
-  if (jobs_storage_fault(s->jobs, why, sizeof why)) {
+  if (jobs_storage_fault(s->jobs, why, sizeof why) || jobs_db_down(s->jobs, why, sizeof why)) {
     char detail[400];
     snprintf(detail, sizeof detail, "storage: %s", why);
     return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "not-ready", "Not ready", detail, NULL,
@@ -1269,6 +1278,8 @@ static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r) {
   cJSON_AddNumberToObject(o, "queue_capacity", jobs_capacity(s->jobs));
   cJSON_AddNumberToObject(o, "workers", jobs_workers(s->jobs));
   cJSON_AddNumberToObject(o, "workers_busy", jobs_busy(s->jobs));
+  cJSON_AddStringToObject(o, "replica", jobs_replica(s->jobs));
+  cJSON_AddStringToObject(o, "store", s->st->type->name);
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
@@ -1281,6 +1292,8 @@ static enum MHD_Result h_metrics(server *s, struct MHD_Connection *c, req *r) {
   g.workers = jobs_workers(s->jobs);
   g.workers_busy = jobs_busy(s->jobs);
   g.sse_clients = sse_hub_clients(s->hub);
+  g.replica = jobs_replica(s->jobs);
+  g.store = s->st->type->name;
   rhttp_stats rs;
   rhttp_get_stats(s->render, &rs);
   g.render_threads = rs.threads_ready;

@@ -31,6 +31,23 @@
  * rewritten. Before a run becomes "succeeded" its trajectory and the runs/ directory are
  * fsynced (the time is the event's fsync_s).
  *
+ * Shared store (PostgreSQL, several replicas; store_shared): the queue is the database's.
+ * jobs_submit inserts the run (with its priority) and wakes one local worker; a worker
+ * claims the next queued run of any replica (store_claim: interactive before normal
+ * before batch, FIFO within; SKIP LOCKED) and keeps claiming until none is left. A claim
+ * carries a lease and a fencing token; every write of the run (events, progress, the
+ * trajectory chunks, the final transition) carries the token, and a write the store
+ * rejects as STORE_FENCED means another replica took the run over: the worker stops and
+ * discards what it had. A poller thread (every poll_s) renews this replica's leases every
+ * lease_s / 3 (and picks up a cancel asked through another replica), re-queues runs whose
+ * lease expired (a replica died or hangs: failed after max_attempts starts, cancelled when
+ * a cancel was asked), starts idle workers when runs are queued and wakes the event
+ * streams (they poll the events table: events of runs running elsewhere). A store that
+ * does not answer marks the jobs "database down" (not ready, submissions 503, workers
+ * claim nothing; running runs go on and their final transition is kept and retried) until
+ * a ping answers. There is no start-up recovery: runs of a dead replica come back through
+ * their expired leases.
+ *
  * Threads: jobs_submit/jobs_cancel from HTTP threads; the jobs mutex serialises the
  * queue-full check with the store insert and guards the fault message and the kept
  * transitions; the pool, store and hub are thread-safe.
@@ -51,6 +68,11 @@ typedef struct jobs_config {
   double progress_min_interval_s; /* least wall time between two progress events (s) */
   double max_traj_bytes;          /* a run writing more trajectory bytes fails (B); 0 = none */
   double min_free_bytes;          /* below this free space the storage counts as faulty (B) */
+  /* shared store (store_shared): several replicas claim from one queue */
+  const char *replica; /* this replica's name (run records, /metrics); NULL = "local" */
+  double lease_s;      /* lease of a claimed run, renewed every lease_s / 3 (s); 0 = 15 */
+  double poll_s;       /* how often idle workers look for queued runs, leases are swept and
+                        * event streams look for other replicas' events (s); 0 = 0.25 */
 } jobs_config;
 
 /* The run lane of the server's pool: workers simulation threads (SCHED_IDLE), queue_max
@@ -104,5 +126,10 @@ int jobs_workers(jobs *j);
 int jobs_retry_after_s(jobs *j);
 
 double jobs_now(void); /* unix time (s) */
+
+/* This replica's name (jobs_config.replica). */
+const char *jobs_replica(jobs *j);
+/* 1 while a shared store does not answer (why gets the reason). */
+int jobs_db_down(jobs *j, char *why, size_t len);
 
 #endif

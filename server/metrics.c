@@ -128,6 +128,12 @@ static void sb_printf(sbuf *b, const char *fmt, ...) {
 
 char *metrics_render(metrics *m, const metrics_gauges *g, size_t *len) {
   sbuf b = {0};
+  if (g->replica)
+    sb_printf(&b,
+              "# HELP aerotether_replica_info This replica's name and store backend.\n"
+              "# TYPE aerotether_replica_info gauge\n"
+              "aerotether_replica_info{replica=\"%s\",store=\"%s\"} 1\n",
+              g->replica, g->store ? g->store : "");
   sb_printf(&b,
             "# HELP aerotether_runs Runs in the store by state.\n# TYPE aerotether_runs gauge\n");
   for (int k = 0; k < RUN_STATE_COUNT; k++)

@@ -40,6 +40,8 @@ typedef struct metrics_gauges {
   int http_connections;      /* open HTTP connections */
   /* connections closed by the guard: headers deadline, body deadline, pressure */
   unsigned long long http_dropped[3];
+  const char *replica; /* this replica's name (NULL = none) */
+  const char *store;   /* the store backend ("sqlite", "postgres") */
 } metrics_gauges;
 
 /* Renders everything into a new NUL-terminated buffer (caller frees). */

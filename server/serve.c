@@ -147,7 +147,8 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
     server_free(s);
     return -1;
   }
-  if (store_open(&store_sqlite_type, s->data_dir, &s->st, err, errlen) != STORE_OK) {
+  const char *loc = cfg->store && *cfg->store ? cfg->store : s->data_dir;
+  if (store_open(store_type_for_location(loc), loc, &s->st, err, errlen) != STORE_OK) {
     server_free(s);
     return -1;
   }
@@ -179,7 +180,11 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
     server_free(s);
     return -1;
   }
-  jobs_config jc = {.max_attempts = s->cfg.max_attempts,
+  char host[64] = "";
+  if (!cfg->replica_id || !*cfg->replica_id) gethostname(host, sizeof host - 1);
+  jobs_config jc = {.replica = cfg->replica_id && *cfg->replica_id ? cfg->replica_id : host,
+                    .lease_s = s->cfg.lease_s,
+                    .max_attempts = s->cfg.max_attempts,
                     .data_dir = s->data_dir,
                     .progress_min_interval_s = s->cfg.progress_interval_s,
                     .max_traj_bytes = s->limits.max_traj_bytes,

@@ -51,6 +51,9 @@ typedef struct server_config {
   double min_free_mb;          /* below this free space in data_dir: not ready, runs stop (MB) */
   double data_quota_mb;        /* trajectories + store in data_dir (MB); 0 = no quota */
   int quota_purge;             /* 1: at the quota delete the oldest finished runs; 0: 507 */
+  const char *store;           /* postgres://... = the shared store; NULL = SQLite in data_dir */
+  const char *replica_id;      /* this replica's name (run records, /metrics); NULL = host name */
+  double lease_s;              /* shared store: lease of a claimed run (s) */
 } server_config;
 
 server_config server_default_config(void);

@@ -120,6 +120,17 @@ static const server_option options[] = {
      "trajectories + store in DIR (MB); 0 = no quota", NULL},
     {"--quota-purge", "0|1", OPT_INT, OFF(quota_purge), 0, 1, 0, NULL,
      "1: at the quota delete the oldest finished runs instead of 507", NULL},
+    {"--store", "URL", OPT_STR, OFF(store), 0, 0, 0, NULL,
+     "the shared store of several replicas: a PostgreSQL URL\n"
+     "(postgres://user@host:5432/db; or $AEROTETHER_STORE). Default:\n"
+     "the SQLite file in DIR",
+     NULL},
+    {"--replica-id", "ID", OPT_STR, OFF(replica_id), 0, 0, 0, NULL,
+     "this replica's name in run records and /metrics (default: the\nhost name)", NULL},
+    {"--lease", "S", OPT_DOUBLE, OFF(lease_s), 1, 3600, 15, NULL,
+     "shared store: a claimed run's lease, renewed every S/3; a\n"
+     "replica silent for S s loses its runs to the others (s)",
+     NULL},
     {"--api-dir", "DIR", OPT_STR, OFF(api_dir), 0, 0, 0, "api",
      "where openapi.json and examples/ are", NULL},
     {"--static-dir", "DIR", OPT_STR, OFF(static_dir), 0, 0, 0, "static", "dashboard files", NULL},
@@ -299,6 +310,8 @@ static int parse_args(int argc, char **argv, cli_state *st) {
 
 int server_serve_main(int argc, char **argv) {
   server_config cfg = server_default_config();
+  const char *env_store = getenv("AEROTETHER_STORE");
+  if (env_store && *env_store) cfg.store = env_store;
   cli_state st = {.cfg = &cfg};
   int rc = parse_args(argc, argv, &st);
   if (rc) {
@@ -321,8 +334,9 @@ int server_serve_main(int argc, char **argv) {
     free(st.token);
     return 1;
   }
-  SRV_LOG(INFO, "listening on http://%s:%d (data %s, %d workers, queue %d%s)", cfg.bind,
-          server_port(s), cfg.data_dir, cfg.workers, cfg.queue_max,
+  SRV_LOG(INFO, "listening on http://%s:%d (data %s, store %s, %d workers, queue %d%s)", cfg.bind,
+          server_port(s), cfg.data_dir, cfg.store ? "postgres" : "sqlite", cfg.workers,
+          cfg.queue_max,
           !cfg.token       ? ""
           : cfg.auth_reads ? ", token required"
                            : ", token required for writes");

@@ -134,6 +134,16 @@ void sse_hub_notify(sse_hub *h, const char *id) {
   pthread_mutex_unlock(&h->mu);
 }
 
+void sse_hub_notify_all(sse_hub *h) {
+  pthread_mutex_lock(&h->mu);
+  for (sse_stream *s = h->head; s; s = s->next)
+    if (s->suspended) {
+      s->dirty = 1;
+      resume_locked(s);
+    }
+  pthread_mutex_unlock(&h->mu);
+}
+
 int sse_hub_clients(sse_hub *h) {
   pthread_mutex_lock(&h->mu);
   int n = h->n;

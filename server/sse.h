@@ -32,6 +32,9 @@ void sse_hub_free(sse_hub *h);
 
 /* Wakes the streams of run id. Any thread. */
 void sse_hub_notify(sse_hub *h, const char *id);
+/* Wakes every stream (each looks for new events in the store): with a shared store, events
+ * written by other replicas arrive without a local notification. Any thread. */
+void sse_hub_notify_all(sse_hub *h);
 int sse_hub_clients(sse_hub *h);
 
 /* A stream response for run id starting after event last_id (0 = from the start).
