@@ -54,6 +54,8 @@ typedef struct server_config {
   const char *store;           /* postgres://... = the shared store; NULL = SQLite in data_dir */
   const char *replica_id;      /* this replica's name (run records, /metrics); NULL = host name */
   double lease_s;              /* shared store: lease of a claimed run (s) */
+  int batch_max_runs;          /* runs per batch (limit) */
+  int batch_inflight;          /* batch runs queued or running at once; 0 = workers */
 } server_config;
 
 server_config server_default_config(void);

@@ -131,6 +131,10 @@ static const server_option options[] = {
      "shared store: a claimed run's lease, renewed every S/3; a\n"
      "replica silent for S s loses its runs to the others (s)",
      NULL},
+    {"--batch-max-runs", "N", OPT_INT, OFF(batch_max_runs), 1, 1000000, 10000, NULL,
+     "runs per batch", NULL},
+    {"--batch-inflight", "N", OPT_INT, OFF(batch_inflight), 0, 1024, 0, NULL,
+     "batch runs queued or running at once; 0 = --workers", NULL},
     {"--api-dir", "DIR", OPT_STR, OFF(api_dir), 0, 0, 0, "api",
      "where openapi.json and examples/ are", NULL},
     {"--static-dir", "DIR", OPT_STR, OFF(static_dir), 0, 0, 0, "static", "dashboard files", NULL},

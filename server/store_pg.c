@@ -199,6 +199,16 @@ static const char *const migrations[] = {
     " run_id TEXT NOT NULL REFERENCES runs(id) ON DELETE CASCADE, idx INTEGER NOT NULL,"
     " t0 DOUBLE PRECISION NOT NULL, t1 DOUBLE PRECISION NOT NULL, raw_len BIGINT NOT NULL,"
     " data BYTEA NOT NULL, PRIMARY KEY(run_id, idx));",
+    /* 3: batches (issue 17) */
+    "CREATE TABLE batches("
+    " seq BIGSERIAL PRIMARY KEY, id TEXT NOT NULL UNIQUE, state TEXT NOT NULL,"
+    " name TEXT NOT NULL DEFAULT '', kind TEXT NOT NULL DEFAULT '',"
+    " created DOUBLE PRECISION NOT NULL DEFAULT 0, finished DOUBLE PRECISION NOT NULL DEFAULT 0,"
+    " n_runs INTEGER NOT NULL DEFAULT 0, definition TEXT NOT NULL);"
+    "CREATE INDEX batches_state ON batches(state, seq);"
+    "CREATE TABLE batch_runs("
+    " batch_id TEXT NOT NULL, idx INTEGER NOT NULL, run_id TEXT NOT NULL, state TEXT NOT NULL,"
+    " wall DOUBLE PRECISION NOT NULL DEFAULT 0, metrics TEXT, PRIMARY KEY(batch_id, idx));",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -753,6 +763,145 @@ static int pg_chunks(store *base, const char *id, int from, int max, store_chunk
   return rc;
 }
 
+/* ---- batches ----------------------------------------------------------------------- */
+
+#define BATCH_COLS "id, seq, state, name, kind, created, finished, n_runs"
+
+static void read_batch(const PGresult *r, int row, store_batch *b, int full) {
+  memset(b, 0, sizeof *b);
+  copy_val(r, row, 0, b->id, sizeof b->id);
+  b->seq = lng(r, row, 1);
+  int k = run_state_from_name(PQgetvalue(r, row, 2));
+  b->state = k < 0 ? RUN_FAILED : (run_state)k;
+  copy_val(r, row, 3, b->name, sizeof b->name);
+  copy_val(r, row, 4, b->kind, sizeof b->kind);
+  b->created_s = dbl(r, row, 5);
+  b->finished_s = dbl(r, row, 6);
+  b->n_runs = (int)lng(r, row, 7);
+  if (full) b->definition = dup_val(r, row, 8);
+}
+
+static int pg_batch_insert(store *base, const store_batch *b) {
+  char created[32], n[16];
+  fmt_d(created, sizeof created, b->created_s);
+  snprintf(n, sizeof n, "%d", b->n_runs);
+  const char *v[] = {b->id,         run_state_names[b->state], b->name, b->kind, created, n,
+                     b->definition ? b->definition : ""};
+  char code[6];
+  PGresult *r = run_sql(P(base), 0,
+                        "INSERT INTO batches(id, state, name, kind, created, n_runs, definition)"
+                        " VALUES($1, $2, $3, $4, $5, $6, $7)",
+                        7, v, NULL, NULL, code);
+  if (!r) return strcmp(code, "23505") == 0 ? STORE_CONFLICT : STORE_EIO;
+  PQclear(r);
+  return STORE_OK;
+}
+
+static int pg_batch_get(store *base, const char *id, int full, store_batch *out) {
+  const char *v[] = {id};
+  PGresult *r = q(P(base), Q_READ,
+                  full ? "SELECT " BATCH_COLS ", definition FROM batches WHERE id = $1"
+                       : "SELECT " BATCH_COLS " FROM batches WHERE id = $1",
+                  1, v);
+  if (!r) return STORE_EIO;
+  int rc = STORE_NOTFOUND;
+  if (PQntuples(r) > 0) {
+    read_batch(r, 0, out, full);
+    rc = STORE_OK;
+  }
+  PQclear(r);
+  return rc;
+}
+
+static int pg_batch_list(store *base, long long before, int max, store_batch *out, int *n,
+                         int *more) {
+  *n = 0;
+  *more = 0;
+  char b[32], lim[16];
+  snprintf(b, sizeof b, "%lld", before);
+  snprintf(lim, sizeof lim, "%d", max + 1);
+  const char *v[] = {b, lim};
+  PGresult *r = q(P(base), Q_READ,
+                  "SELECT " BATCH_COLS " FROM batches WHERE ($1::bigint <= 0 OR seq < $1)"
+                  " ORDER BY seq DESC LIMIT $2",
+                  2, v);
+  if (!r) return STORE_EIO;
+  for (int i = 0; i < PQntuples(r); i++) {
+    if (*n == max) {
+      *more = 1;
+      break;
+    }
+    read_batch(r, i, &out[(*n)++], 0);
+  }
+  PQclear(r);
+  return STORE_OK;
+}
+
+static int pg_batch_set_state(store *base, const char *id, run_state st, double now_s) {
+  char f[32];
+  fmt_d(f, sizeof f, run_state_terminal(st) ? now_s : 0.0);
+  const char *v[] = {id, run_state_names[st], f};
+  return update_run(P(base), "UPDATE batches SET state = $2, finished = $3 WHERE id = $1", 3, v);
+}
+
+static int pg_batch_ids_in_state(store *base, run_state st, char (*ids)[STORE_ID_LEN], int max,
+                                 int *n) {
+  *n = 0;
+  char m[16];
+  snprintf(m, sizeof m, "%d", max);
+  const char *v[] = {run_state_names[st], m};
+  return read_ids(
+      q(P(base), Q_READ, "SELECT id FROM batches WHERE state = $1 ORDER BY seq LIMIT $2", 2, v),
+      ids, max, n);
+}
+
+static int pg_batch_run_put(store *base, const char *id, const store_batch_run *br) {
+  char idx[16], wall[32];
+  snprintf(idx, sizeof idx, "%d", br->idx);
+  fmt_d(wall, sizeof wall, br->wall_s);
+  const char *v[] = {id, idx, br->run_id, run_state_names[br->state], wall, br->metrics};
+  PGresult *r = q(P(base), 0,
+                  "INSERT INTO batch_runs(batch_id, idx, run_id, state, wall, metrics)"
+                  " VALUES($1, $2, $3, $4, $5, $6) ON CONFLICT (batch_id, idx) DO UPDATE SET"
+                  " run_id = EXCLUDED.run_id, state = EXCLUDED.state, wall = EXCLUDED.wall,"
+                  " metrics = EXCLUDED.metrics",
+                  6, v);
+  if (!r) return STORE_EIO;
+  PQclear(r);
+  return STORE_OK;
+}
+
+static int pg_batch_runs(store *base, const char *id, store_batch_run **out, int *n) {
+  *out = NULL;
+  *n = 0;
+  const char *v[] = {id};
+  PGresult *r = q(P(base), Q_READ,
+                  "SELECT idx, run_id, state, wall, metrics FROM batch_runs WHERE batch_id = $1"
+                  " ORDER BY idx",
+                  1, v);
+  if (!r) return STORE_EIO;
+  int rows = PQntuples(r);
+  if (rows > 0) {
+    *out = calloc((size_t)rows, sizeof **out);
+    if (!*out) {
+      PQclear(r);
+      return STORE_EIO;
+    }
+  }
+  for (int i = 0; i < rows; i++) {
+    store_batch_run *b = &(*out)[i];
+    b->idx = (int)lng(r, i, 0);
+    copy_val(r, i, 1, b->run_id, sizeof b->run_id);
+    int k = run_state_from_name(PQgetvalue(r, i, 2));
+    b->state = k < 0 ? RUN_FAILED : (run_state)k;
+    b->wall_s = dbl(r, i, 3);
+    b->metrics = dup_val(r, i, 4);
+  }
+  *n = rows;
+  PQclear(r);
+  return STORE_OK;
+}
+
 static int pg_ping(store *base) {
   PGresult *r = q(P(base), 0, "SELECT 1", 0, NULL);
   if (!r) return -1;
@@ -785,4 +934,11 @@ const store_type store_pg_type = {
     .chunk_clear = pg_chunk_clear,
     .chunks = pg_chunks,
     .ping = pg_ping,
+    .batch_insert = pg_batch_insert,
+    .batch_get = pg_batch_get,
+    .batch_list = pg_batch_list,
+    .batch_set_state = pg_batch_set_state,
+    .batch_ids_in_state = pg_batch_ids_in_state,
+    .batch_run_put = pg_batch_run_put,
+    .batch_runs = pg_batch_runs,
 };

@@ -514,6 +514,78 @@ static void test_chunks(void **state) {
   assert_int_equal(n, 0);
 }
 
+/* The batch tables: insert, get (with and without the definition), pages, states, run
+ * rows replaced by index. */
+static void test_batches(void **state) {
+  fx *f = *state;
+  for (int i = 0; i < 5; i++) {
+    store_batch b;
+    memset(&b, 0, sizeof b);
+    snprintf(b.id, sizeof b.id, "b%d", i);
+    b.state = RUN_RUNNING;
+    snprintf(b.name, sizeof b.name, "grid %d", i);
+    snprintf(b.kind, sizeof b.kind, "sweep");
+    b.created_s = 100 + i;
+    b.n_runs = 10 * (i + 1);
+    b.definition = (char *)(uintptr_t) "{\"kind\":\"sweep\"}";
+    assert_int_equal(store_batch_insert(f->st, &b), STORE_OK);
+    if (i == 0) assert_int_equal(store_batch_insert(f->st, &b), STORE_CONFLICT);
+  }
+  store_batch g;
+  assert_int_equal(store_batch_get(f->st, "b2", 1, &g), STORE_OK);
+  assert_string_equal(g.name, "grid 2");
+  assert_string_equal(g.kind, "sweep");
+  assert_int_equal(g.n_runs, 30);
+  assert_true(g.created_s == 102);
+  assert_string_equal(g.definition, "{\"kind\":\"sweep\"}");
+  store_batch_clear(&g);
+  assert_int_equal(store_batch_get(f->st, "b2", 0, &g), STORE_OK);
+  assert_null(g.definition);
+  assert_int_equal(store_batch_get(f->st, "zz", 0, &g), STORE_NOTFOUND);
+  store_batch page[2];
+  int n = 0, more = 0, total = 0;
+  long long before = 0;
+  do {
+    assert_int_equal(store_batch_list(f->st, before, 2, page, &n, &more), STORE_OK);
+    total += n;
+    before = n ? page[n - 1].seq : 0;
+  } while (more);
+  assert_int_equal(total, 5);
+  assert_int_equal(store_batch_set_state(f->st, "b1", RUN_SUCCEEDED, 500), STORE_OK);
+  assert_int_equal(store_batch_set_state(f->st, "zz", RUN_SUCCEEDED, 500), STORE_NOTFOUND);
+  assert_int_equal(store_batch_get(f->st, "b1", 0, &g), STORE_OK);
+  assert_int_equal(g.state, RUN_SUCCEEDED);
+  assert_true(g.finished_s == 500);
+  char ids[8][STORE_ID_LEN];
+  assert_int_equal(store_batch_ids_in_state(f->st, RUN_RUNNING, ids, 8, &n), STORE_OK);
+  assert_int_equal(n, 4);
+  assert_string_equal(ids[0], "b0");
+  store_batch_run br = {.idx = 3, .state = RUN_QUEUED};
+  snprintf(br.run_id, sizeof br.run_id, "run-3");
+  assert_int_equal(store_batch_run_put(f->st, "b0", &br), STORE_OK);
+  br.idx = 1;
+  snprintf(br.run_id, sizeof br.run_id, "run-1");
+  assert_int_equal(store_batch_run_put(f->st, "b0", &br), STORE_OK);
+  br.state = RUN_SUCCEEDED; /* the same index again: replaced */
+  br.wall_s = 2.5;
+  br.metrics = (char *)(uintptr_t) "{\"tension_max_N\":1200}";
+  assert_int_equal(store_batch_run_put(f->st, "b0", &br), STORE_OK);
+  store_batch_run *rows = NULL;
+  assert_int_equal(store_batch_runs(f->st, "b0", &rows, &n), STORE_OK);
+  assert_int_equal(n, 2);
+  assert_int_equal(rows[0].idx, 1);
+  assert_string_equal(rows[0].run_id, "run-1");
+  assert_int_equal(rows[0].state, RUN_SUCCEEDED);
+  assert_true(rows[0].wall_s == 2.5);
+  assert_string_equal(rows[0].metrics, "{\"tension_max_N\":1200}");
+  assert_int_equal(rows[1].idx, 3);
+  assert_null(rows[1].metrics);
+  store_batch_runs_free(rows, n);
+  assert_int_equal(store_batch_runs(f->st, "b4", &rows, &n), STORE_OK);
+  assert_int_equal(n, 0);
+  store_batch_runs_free(rows, n);
+}
+
 /* Every test on both backends (their names say which); the PostgreSQL server is started
  * once for the binary, with a fresh database per test. */
 #define BOTH(t)                                                                                    \
@@ -530,6 +602,7 @@ int main(void) {
       BOTH(test_list_pages_counts),
       BOTH(test_survives_reopen),
       BOTH(test_migrations_recorded),
+      BOTH(test_batches),
       BOTH(test_claim_lease_fencing),
       PG_ONLY(test_claim_order_and_concurrency),
       PG_ONLY(test_expired_lease_reclaim),
