@@ -32,8 +32,8 @@ typedef struct run_task {
   char id[STORE_ID_LEN];
   /* shared store: a claimer task claims queued runs until none is left */
   int claimer;
-  long long token;          /* lease token of the run it runs (0 = none: sqlite) */
-  atomic_int lost;          /* the lease is lost: another replica has the run */
+  long long token;              /* lease token of the run it runs (0 = none: sqlite) */
+  atomic_int lost;              /* the lease is lost: another replica has the run */
   struct run_task *next_active; /* the jobs' active list (jobs mutex) */
 } run_task;
 
@@ -66,10 +66,10 @@ struct jobs {
   /* shared store */
   int shared;
   char replica[64];
-  char owner[128];       /* lease owner: replica/pid-random, unique per process */
-  atomic_int db_down;    /* the store does not answer */
-  atomic_int claimers;   /* claimer tasks queued or running */
-  run_task *active;      /* runs this process runs under a lease (jobs mutex) */
+  char owner[128];     /* lease owner: replica/pid-random, unique per process */
+  atomic_int db_down;  /* the store does not answer */
+  atomic_int claimers; /* claimer tasks queued or running */
+  run_task *active;    /* runs this process runs under a lease (jobs mutex) */
   pthread_t poller;
   int poller_started;
 };
@@ -177,8 +177,7 @@ static void store_failed(jobs *j, const char *what, const char *id) {
   if (j->shared)
     db_fault(j, what);
   else
-    storage_fault(j, "the store could not record %s%s%s", what, id ? " of run " : "",
-                  id ? id : "");
+    storage_fault(j, "the store could not record %s%s%s", what, id ? " of run " : "", id ? id : "");
 }
 
 static int publish_tok(jobs *j, const char *id, const char *type, cJSON *data, long long token) {
@@ -190,15 +189,14 @@ static int publish_tok(jobs *j, const char *id, const char *type, cJSON *data, l
   return rc;
 }
 
-static int transition_tok(jobs *j, const char *id, run_state from, run_state to,
-                          const char *result, cJSON *error, const char *ev_type, cJSON *ev,
-                          long long token) {
+static int transition_tok(jobs *j, const char *id, run_state from, run_state to, const char *result,
+                          cJSON *error, const char *ev_type, cJSON *ev, long long token) {
   char *e = error ? cJSON_PrintUnformatted(error) : NULL;
   char *t = json_text(ev);
   int rc = store_transition_fenced(j->st, id, from, to, jobs_now(), result, e, ev_type, t, token);
   if (rc == STORE_FENCED && token > 0) {
-    SRV_LOG(WARN, "run %s: lease lost (token %lld): another replica has it; '%s' not recorded",
-            id, token, ev_type ? ev_type : "?");
+    SRV_LOG(WARN, "run %s: lease lost (token %lld): another replica has it; '%s' not recorded", id,
+            token, ev_type ? ev_type : "?");
   } else if (rc == STORE_EIO && from == RUN_RUNNING && token >= 0) {
     /* the end of a run must be recorded: keep it and retry when the store can write */
     store_failed(j, "the end of a run", id);
@@ -563,8 +561,8 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
   }
   if (atomic_load(&rt->lost)) {
     cJSON_Delete(summary);
-    SRV_LOG(WARN, "run %s: this replica's lease (token %lld) is lost; its outcome is discarded",
-            id, rt->token);
+    SRV_LOG(WARN, "run %s: this replica's lease (token %lld) is lost; its outcome is discarded", id,
+            rt->token);
     unlink(path); /* not the run's trajectory: another attempt writes that */
   } else if (c.write_error) {
     cJSON_Delete(summary);
@@ -608,8 +606,8 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
     char link[128];
     snprintf(link, sizeof link, "/v1/runs/%s/result", id);
     cJSON_AddStringToObject(done, "result", link);
-    if (transition_tok(j, id, RUN_RUNNING, RUN_SUCCEEDED, result ? result : "{}", NULL,
-                       "succeeded", done, rt->token) == STORE_FENCED)
+    if (transition_tok(j, id, RUN_RUNNING, RUN_SUCCEEDED, result ? result : "{}", NULL, "succeeded",
+                       done, rt->token) == STORE_FENCED)
       unlink(path);
     free(result);
     metrics_run_finished(j->m, RUN_SUCCEEDED, wall);
@@ -624,7 +622,8 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
     transition_tok(j, id, RUN_RUNNING, RUN_CANCELLED, NULL, NULL, "cancelled", o, rt->token);
     metrics_run_finished(j->m, RUN_CANCELLED, wall);
   } else {
-    fail_run(j, id, rt->token, error_json(sim_code_name(serr.code), serr.message, serr.where, serr.t_s));
+    fail_run(j, id, rt->token,
+             error_json(sim_code_name(serr.code), serr.message, serr.where, serr.t_s));
     metrics_run_finished(j->m, RUN_FAILED, wall);
   }
 out:
@@ -740,8 +739,7 @@ static void renew_leases(jobs *j) {
       if (rt == a[i].rt && rt->token == a[i].token) {
         if (rc == STORE_FENCED) {
           atomic_store(&rt->lost, 1);
-          SRV_LOG(WARN, "run %s: lease lost (another replica re-queued it); stopping it",
-                  a[i].id);
+          SRV_LOG(WARN, "run %s: lease lost (another replica re-queued it); stopping it", a[i].id);
         } else {
           atomic_store(&rt->task.cancel, POOL_CANCEL_USER);
         }
@@ -859,12 +857,13 @@ static int recover_run(jobs *j, const char *id, long long token) {
   store_run r;
   if (store_get(j->st, id, 0, &r) != STORE_OK) return -1;
   int to, rc;
-  const char *why = token ? "its replica stopped renewing its lease (it died or hangs)"
-                          : "the server stopped";
+  const char *why =
+      token ? "its replica stopped renewing its lease (it died or hangs)" : "the server stopped";
   if (r.cancel_requested) { /* cancelled before the stop: never resurrected */
     cJSON *ev = state_event(id, RUN_CANCELLED);
-    cJSON_AddStringToObject(ev, "reason", token ? "cancelled; its replica stopped"
-                                                : "cancelled before the server stopped");
+    cJSON_AddStringToObject(ev, "reason",
+                            token ? "cancelled; its replica stopped"
+                                  : "cancelled before the server stopped");
     rc = transition_tok(j, id, RUN_RUNNING, RUN_CANCELLED, NULL, NULL, "cancelled", ev, token);
     to = RUN_CANCELLED;
   } else if (r.attempts >= j->cfg.max_attempts) {
@@ -888,8 +887,8 @@ static int recover_run(jobs *j, const char *id, long long token) {
     to = RUN_QUEUED;
   }
   if (rc == STORE_OK && token)
-    SRV_LOG(WARN, "run %s: lease of replica '%s' expired after %d attempt(s): %s", id,
-            r.replica, r.attempts, run_state_names[to]);
+    SRV_LOG(WARN, "run %s: lease of replica '%s' expired after %d attempt(s): %s", id, r.replica,
+            r.attempts, run_state_names[to]);
   store_run_clear(&r);
   return rc == STORE_OK ? to : -1;
 }
@@ -976,7 +975,8 @@ jobs *jobs_create(const jobs_config *cfg, task_pool *p, store *st, sse_hub *hub,
     storage_fault(j, "cannot write the %ld MB reserve file in %s: %s", RESERVE_BYTES >> 20,
                   j->data_dir, strerror(errno));
   j->shared = store_shared(st);
-  snprintf(j->replica, sizeof j->replica, "%s", cfg->replica && *cfg->replica ? cfg->replica : "local");
+  snprintf(j->replica, sizeof j->replica, "%s",
+           cfg->replica && *cfg->replica ? cfg->replica : "local");
   for (char *q = j->replica; *q; q++) /* a label value and a file-name-safe word */
     if (!((*q >= 'a' && *q <= 'z') || (*q >= 'A' && *q <= 'Z') || (*q >= '0' && *q <= '9') ||
           *q == '.' || *q == '-' || *q == '_'))
@@ -1065,8 +1065,8 @@ int jobs_submit_at(jobs *j, const store_run *r, int priority, unsigned flags) {
     rc = JOBS_STOPPING;
   } else if (atomic_load(&j->fault) || atomic_load(&j->db_down)) {
     rc = JOBS_STORAGE;
-  } else if (!(flags & JOBS_UNBOUNDED) && (j->shared ? shared_full(j, priority)
-                                                     : pool_full(j->pool, POOL_LANE_RUN, priority))) {
+  } else if (!(flags & JOBS_UNBOUNDED) &&
+             (j->shared ? shared_full(j, priority) : pool_full(j->pool, POOL_LANE_RUN, priority))) {
     rc = JOBS_FULL;
   } else {
     cJSON *ev = state_event(r->id, RUN_QUEUED);

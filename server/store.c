@@ -22,8 +22,8 @@ const store_type *store_type_by_name(const char *name) {
 }
 
 const store_type *store_type_for_location(const char *location) {
-  if (location && (strncmp(location, "postgres://", 11) == 0 ||
-                   strncmp(location, "postgresql://", 13) == 0))
+  if (location &&
+      (strncmp(location, "postgres://", 11) == 0 || strncmp(location, "postgresql://", 13) == 0))
     return &store_pg_type;
   return &store_sqlite_type;
 }

@@ -60,9 +60,9 @@ typedef struct store_run {
   char *result; /* summary JSON text (owned; NULL if none or not loaded) */
   char *error;  /* error JSON text (owned; NULL if none) */
   /* shared-queue backends (PostgreSQL); zero / "" elsewhere */
-  int priority;          /* pool_priority given at insert (claims: lowest first, then seq) */
-  char replica[64];      /* replica that claimed it last ("" = never claimed by a replica) */
-  long long lease_token; /* fencing token: incremented by every claim */
+  int priority;           /* pool_priority given at insert (claims: lowest first, then seq) */
+  char replica[64];       /* replica that claimed it last ("" = never claimed by a replica) */
+  long long lease_token;  /* fencing token: incremented by every claim */
   double lease_expires_s; /* unix time (s) the current claim's lease runs out */
 } store_run;
 
@@ -82,8 +82,8 @@ typedef struct store store;
 typedef struct store_chunk {
   int idx;
   double t0_s, t1_s;
-  long raw_len;  /* bytes once decompressed */
-  void *data;    /* compressed bytes (owned) */
+  long raw_len; /* bytes once decompressed */
+  void *data;   /* compressed bytes (owned) */
   size_t len;
 } store_chunk;
 
@@ -157,9 +157,9 @@ typedef struct store_type {
   /* store_transition, but a running run's lease token must be token (token > 0), or its
    * lease must have expired by now_s (STORE_TOKEN_EXPIRED; the token is bumped); 0 = no
    * condition. STORE_FENCED when the token does not hold. */
-  int (*transition_fenced)(store *s, const char *id, run_state from, run_state to,
-                           double now_s, const char *result, const char *error,
-                           const char *ev_type, const char *ev_data, long long token);
+  int (*transition_fenced)(store *s, const char *id, run_state from, run_state to, double now_s,
+                           const char *result, const char *error, const char *ev_type,
+                           const char *ev_data, long long token);
   /* Appends an event if token is the running run's (0 = unconditional). */
   int (*append_event_fenced)(store *s, const char *id, const char *type, const char *data,
                              long long token, long long *seq);
@@ -174,8 +174,8 @@ typedef struct store_type {
    * token like the events), delete every chunk of a run (fenced), read up to max chunks
    * with index >= from, in order (*out: data owned by the caller, free with
    * store_chunks_clear). */
-  int (*chunk_put)(store *s, const char *id, long long token, int idx, double t0_s,
-                   double t1_s, long raw_len, const void *data, size_t len);
+  int (*chunk_put)(store *s, const char *id, long long token, int idx, double t0_s, double t1_s,
+                   long raw_len, const void *data, size_t len);
   int (*chunk_clear)(store *s, const char *id, long long token);
   int (*chunks)(store *s, const char *id, int from, int max, store_chunk *out, int *n);
   /* 0 when the database answers. */

@@ -231,8 +231,8 @@ static int migrate(PGconn *c, char *err, size_t errlen) {
     ok = PQresultStatus(r) == PGRES_COMMAND_OK;
     PQclear(r);
     char sql[160];
-    snprintf(sql, sizeof sql,
-             "INSERT INTO schema_migrations VALUES(%d, extract(epoch from now()))", v);
+    snprintf(sql, sizeof sql, "INSERT INTO schema_migrations VALUES(%d, extract(epoch from now()))",
+             v);
     if (ok) {
       r = PQexec(c, sql);
       ok = PQresultStatus(r) == PGRES_COMMAND_OK;
@@ -511,8 +511,8 @@ static double now_unix(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int pg_append_event_fenced(store *base, const char *id, const char *type,
-                                  const char *data, long long token, long long *seq) {
+static int pg_append_event_fenced(store *base, const char *id, const char *type, const char *data,
+                                  long long token, long long *seq) {
   pg_store *s = P(base);
   char now[32], tok[32];
   fmt_d(now, sizeof now, now_unix());
@@ -785,8 +785,8 @@ static int pg_batch_insert(store *base, const store_batch *b) {
   char created[32], n[16];
   fmt_d(created, sizeof created, b->created_s);
   snprintf(n, sizeof n, "%d", b->n_runs);
-  const char *v[] = {b->id,         run_state_names[b->state], b->name, b->kind, created, n,
-                     b->definition ? b->definition : ""};
+  const char *v[] = {b->id, run_state_names[b->state],         b->name, b->kind, created,
+                     n,     b->definition ? b->definition : ""};
   char code[6];
   PGresult *r = run_sql(P(base), 0,
                         "INSERT INTO batches(id, state, name, kind, created, n_runs, definition)"

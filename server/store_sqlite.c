@@ -137,7 +137,8 @@ static double now_unix(void) {
 static int migrate(sqlite_store *s) {
   if (exec(s, "CREATE TABLE IF NOT EXISTS schema_migrations("
               " version INTEGER PRIMARY KEY, applied REAL NOT NULL);"
-              "INSERT OR IGNORE INTO schema_migrations VALUES(1, (julianday('now') - 2440587.5) * 86400.0);"))
+              "INSERT OR IGNORE INTO schema_migrations VALUES(1, (julianday('now') - 2440587.5) * "
+              "86400.0);"))
     return STORE_EIO;
   sqlite3_stmt *st = prep(s, "SELECT MAX(version) FROM schema_migrations");
   if (!st) return STORE_EIO;
@@ -146,7 +147,8 @@ static int migrate(sqlite_store *s) {
   int last = 1 + (int)(sizeof sq_migrations / sizeof sq_migrations[0]);
   for (int v = have + 1; v <= last; v++) {
     char rec[128];
-    snprintf(rec, sizeof rec, "INSERT INTO schema_migrations VALUES(%d, (julianday('now') - 2440587.5) * 86400.0);",
+    snprintf(rec, sizeof rec,
+             "INSERT INTO schema_migrations VALUES(%d, (julianday('now') - 2440587.5) * 86400.0);",
              v);
     if (exec(s, "BEGIN IMMEDIATE")) return STORE_EIO;
     if (exec(s, sq_migrations[v - 2]) || exec(s, rec) || exec(s, "COMMIT")) {

@@ -80,8 +80,8 @@ int pgtest_start(pgtest *p) {
   char run[64];
   as_user(p, run, sizeof run);
   if (p->port <= 0 ||
-      sh("%s%s/initdb -D %s/data -A trust -U aerotether -E UTF8 --no-sync >%s/initdb.log 2>&1",
-         run, p->bin, p->dir, p->dir) ||
+      sh("%s%s/initdb -D %s/data -A trust -U aerotether -E UTF8 --no-sync >%s/initdb.log 2>&1", run,
+         p->bin, p->dir, p->dir) ||
       pg_start(p) ||
       sh("%s%s/createdb -h %s -p %d -U aerotether aerotether", run, p->bin, p->dir, p->port)) {
     sh("cat %s/initdb.log %s/log >&2 2>/dev/null; true", p->dir, p->dir);

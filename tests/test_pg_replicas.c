@@ -74,9 +74,9 @@ static void rep_start(replica *r) {
       dup2(fd, 1);
       dup2(fd, 2);
     }
-    execl(bin, bin, "serve", "--port", portstr, "--store", pg.url, "--data", r->dir,
-          "--replica-id", r->name, "--workers", "2", "--lease", lease, "--max-attempts", "50",
-          "--heartbeat", "0.5", "--queue", "256", "--log-level", "warn", (char *)NULL);
+    execl(bin, bin, "serve", "--port", portstr, "--store", pg.url, "--data", r->dir, "--replica-id",
+          r->name, "--workers", "2", "--lease", lease, "--max-attempts", "50", "--heartbeat", "0.5",
+          "--queue", "256", "--log-level", "warn", (char *)NULL);
     _exit(127);
   }
   r->pid = pid;
@@ -132,7 +132,8 @@ static int setup(void **state) {
   (void)state;
   char cmd[600];
   snprintf(cmd, sizeof cmd,
-           "PGOPTIONS='-c client_min_messages=warning' psql -X -q '%s' -c 'DROP SCHEMA public CASCADE; CREATE SCHEMA public' >/dev/null",
+           "PGOPTIONS='-c client_min_messages=warning' psql -X -q '%s' -c 'DROP SCHEMA public "
+           "CASCADE; CREATE SCHEMA public' >/dev/null",
            pg.url);
   return system(cmd) == 0 ? 0 : -1;
 }
@@ -206,8 +207,7 @@ static cJSON *run_record(const char *id) {
 }
 
 static int terminal(const char *st) {
-  return strcmp(st, "succeeded") == 0 || strcmp(st, "failed") == 0 ||
-         strcmp(st, "cancelled") == 0;
+  return strcmp(st, "succeeded") == 0 || strcmp(st, "failed") == 0 || strcmp(st, "cancelled") == 0;
 }
 
 static void wait_all_terminal(char (*ids)[64], int n, double timeout_s) {
@@ -581,7 +581,7 @@ static void test_fenced_write(void **state) {
   char *res2 = result_core(&reps[0], id);
   assert_string_equal(res2, res);
   assert_int_equal(check_events(id, "succeeded"), n_before); /* nothing written after */
-  resp q = at(&reps[0], "GET", "/readyz", NULL); /* r1 is alive and well */
+  resp q = at(&reps[0], "GET", "/readyz", NULL);             /* r1 is alive and well */
   assert_int_equal(q.code, 200);
   resp_free(&q);
   free(res);

@@ -504,9 +504,9 @@ static void test_chunks(void **state) {
   assert_int_equal(store_chunks(f->st, "k1", 5, 3, ch, &n), STORE_OK);
   assert_int_equal(n, 0);
   /* purge removes them with the run */
-  assert_int_equal(store_transition_fenced(f->st, "k1", RUN_RUNNING, RUN_FAILED, 2, NULL, "{}",
-                                           NULL, NULL, tok),
-                   STORE_OK);
+  assert_int_equal(
+      store_transition_fenced(f->st, "k1", RUN_RUNNING, RUN_FAILED, 2, NULL, "{}", NULL, NULL, tok),
+      STORE_OK);
   char ids[2][STORE_ID_LEN];
   assert_int_equal(store_purge(f->st, 10, ids, 2, &n), STORE_OK);
   assert_int_equal(n, 1);
@@ -589,24 +589,22 @@ static void test_batches(void **state) {
 /* Every test on both backends (their names say which); the PostgreSQL server is started
  * once for the binary, with a fresh database per test. */
 #define BOTH(t)                                                                                    \
-  {"sqlite/" #t, t, setup_sqlite, teardown, NULL}, {"postgres/" #t, t, setup_pg, teardown, NULL}
+  {"sqlite/" #t, t, setup_sqlite, teardown, NULL}, {                                               \
+    "postgres/" #t, t, setup_pg, teardown, NULL                                                    \
+  }
 
 /* The shared queue's own tests (SQLite has no shared queue: test_claim_lease_fencing checks
  * that it refuses claims). */
-#define PG_ONLY(t) {"postgres/" #t, t, setup_pg, teardown, NULL}
+#define PG_ONLY(t)                                                                                 \
+  { "postgres/" #t, t, setup_pg, teardown, NULL }
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      BOTH(test_insert_get_conflict),
-      BOTH(test_transitions_and_events),
-      BOTH(test_list_pages_counts),
-      BOTH(test_survives_reopen),
-      BOTH(test_migrations_recorded),
-      BOTH(test_batches),
-      BOTH(test_claim_lease_fencing),
-      PG_ONLY(test_claim_order_and_concurrency),
-      PG_ONLY(test_expired_lease_reclaim),
-      PG_ONLY(test_chunks),
+      BOTH(test_insert_get_conflict),      BOTH(test_transitions_and_events),
+      BOTH(test_list_pages_counts),        BOTH(test_survives_reopen),
+      BOTH(test_migrations_recorded),      BOTH(test_batches),
+      BOTH(test_claim_lease_fencing),      PG_ONLY(test_claim_order_and_concurrency),
+      PG_ONLY(test_expired_lease_reclaim), PG_ONLY(test_chunks),
       cmocka_unit_test(test_names),
   };
   return cmocka_run_group_tests(tests, group_pg, group_pg_end);
