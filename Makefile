@@ -6,6 +6,8 @@
 #   make asan       the whole suite under ASan/UBSan (= make SANITIZER=address,undefined test)
 #   make tsan       the server tests under ThreadSanitizer (tests/tsan.supp: uninstrumented libs)
 #   make chaos      the service under attack and faults (tests/chaos/chaos.sh, a few minutes)
+#   make chaos-pg   3 replicas on one PostgreSQL under kill -9 (heavier than in make test)
+#   make bench-pg   PostgreSQL vs SQLite store benchmarks (claims, latency, status p99, grid)
 #   make clean
 
 CC       ?= cc
@@ -58,7 +60,7 @@ TEST_SRC   := $(wildcard tests/test_*.c)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
-.PHONY: all test asan tsan tsan-run chaos bench bench-instr serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -120,6 +122,18 @@ tsan-run:
 chaos: all
 	sh tests/chaos/chaos.sh $(BIN)
 
+# The multi-replica chaos test, heavier than in `make test`: 3 replicas on one PostgreSQL,
+# 120 runs, 40 kill -9 (tests/test_pg_replicas.c).
+chaos-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/tests/test_pg_replicas $(BIN)
+	PG_CHAOS_RUNS=120 PG_CHAOS_KILLS=40 sh tests/run.sh $(BUILD) $(BUILD)/tests/test_pg_replicas
+
+# PostgreSQL vs SQLite: claims, submission -> first progress, status p99, a grid on 1 vs 2
+# replicas (tests/bench/bench_pg.c; starts its own PostgreSQL).
+bench-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/bench_pg $(BIN)
+	AEROTETHER_BIN=$(BIN) $(BUILD)/bench_pg
+
 # The validation record (issue 16): every reproduction case, docs/validation.md and its plots.
 # The plots need Debian's matplotlib (installed here, not for `make test`, which runs the
 # fast subset --quick through tests/test_validate.c).
@@ -135,6 +149,11 @@ $(BUILD)/coef_example: $(BUILD)/tools/coef_example.o $(BUILD)/tests/models.o $(B
 
 $(BUILD)/bench: $(BUILD)/tests/bench/bench.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
+
+$(BUILD)/bench_pg: $(BUILD)/tests/bench/bench_pg.o $(BUILD)/tests/pgtest.o \
+                   $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
+                   $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/bench_render: $(BUILD)/tests/bench/bench_render.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)

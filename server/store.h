@@ -3,8 +3,11 @@
  * DESIGN
  * A store keeps every run (its scenario text, state, progress, timestamps, result
  * JSON, error JSON, trajectory file name) and the ordered event log of each run (what
- * SSE streams replay). Backends are const type objects (store_sqlite_type; PostgreSQL
- * later) chosen by name; every public function below dispatches through s->type.
+ * SSE streams replay). Backends are const type objects (store_sqlite_type: one process;
+ * store_pg_type: PostgreSQL shared by several replicas, server/store_pg.c) chosen by name
+ * or by the --store value; every public function below dispatches through s->type.
+ * A shared backend also implements the queue (claim with a lease and a fencing token,
+ * fenced writes, expired leases, trajectory chunks): store_shared() tells.
  * A store is shared by HTTP threads and worker threads: every backend must be safe to
  * call from any thread. State transitions that race (a worker claiming a queued run
  * vs. a user cancelling it) are single conditional updates inside the backend, so the

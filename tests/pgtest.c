@@ -25,7 +25,7 @@ static int sh(const char *fmt, ...) {
   return rc == 0 ? 0 : -1;
 }
 
-static int free_port(void) {
+int pgtest_free_port(void) {
   int fd = socket(AF_INET, SOCK_STREAM, 0);
   if (fd < 0) return -1;
   struct sockaddr_in a;
@@ -76,7 +76,7 @@ int pgtest_start(pgtest *p) {
       if (getpwnam(users[i])) snprintf(p->user, sizeof p->user, "%s", users[i]);
     if (!p->user[0] || sh("chown %s %s && chmod 700 %s", p->user, p->dir, p->dir)) return -1;
   }
-  p->port = free_port();
+  p->port = pgtest_free_port();
   char run[64];
   as_user(p, run, sizeof run);
   if (p->port <= 0 ||

@@ -29,4 +29,7 @@ int pgtest_pause(pgtest *p, int immediate);
 int pgtest_resume(pgtest *p);
 void pgtest_stop(pgtest *p);
 
+/* A TCP port on 127.0.0.1 free right now (bound and released), or -1. */
+int pgtest_free_port(void);
+
 #endif

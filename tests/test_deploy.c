@@ -61,8 +61,18 @@ static void test_deploy_files_bind_with_token(void **state) {
   free(k);
 }
 
+/* deploy/compose.yaml, deploy/nginx.conf and the deploy/k8s manifests pass the structural lint
+ * (tools/lint_deploy.py: no container engine or cluster needed), and the lint catches each
+ * of its known breaks (--self-test mutates the files in memory). */
+static void test_deploy_lint(void **state) {
+  (void)state;
+  assert_int_equal(system("python3 tools/lint_deploy.py"), 0);
+  assert_int_equal(system("python3 tools/lint_deploy.py --self-test"), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_deploy_lint),
       cmocka_unit_test(test_runtime_image_covers_ldd),
       cmocka_unit_test(test_deploy_files_bind_with_token),
   };

@@ -8,16 +8,13 @@
 #define _DEFAULT_SOURCE /* mkdtemp, usleep */
 #include "tests/support.h"
 
-#include <arpa/inet.h>
 #include <curl/curl.h>
 #include <fcntl.h>
-#include <netinet/in.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,21 +34,6 @@ static pgtest pg;
 static replica reps[MAX_REPLICAS];
 static int n_reps;
 static const char *lease = "2";
-
-static int free_port(void) {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  struct sockaddr_in a;
-  memset(&a, 0, sizeof a);
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  int p = -1;
-  if (bind(fd, (struct sockaddr *)&a, sizeof a) == 0 &&
-      getsockname(fd, (struct sockaddr *)&a, &len) == 0)
-    p = ntohs(a.sin_port);
-  close(fd);
-  return p;
-}
 
 static resp at(const replica *r, const char *method, const char *path, const char *body) {
   port = r->port;
@@ -106,7 +88,7 @@ static void reps_up(int n) {
     snprintf(r->dir, sizeof r->dir, "/tmp/aerotether-rep-XXXXXX");
     assert_non_null(mkdtemp(r->dir));
     snprintf(r->name, sizeof r->name, "r%d", i + 1);
-    r->port = free_port();
+    r->port = pgtest_free_port();
     rep_start(r);
   }
 }
@@ -412,7 +394,7 @@ static void test_chaos_kill9(void **state) {
   enum { KINDS = 3 };
   char *bodies[KINDS];
   for (int k = 0; k < KINDS; k++)
-    bodies[k] = scenario("chaos", 12 + 4 * k, 4 + k);
+    bodies[k] = scenario("chaos", 24 + 8 * k, 4 + k);
   /* the single-process references: one replica alone, nothing killed */
   char ref_ids[KINDS][64];
   for (int k = 0; k < KINDS; k++)
@@ -460,7 +442,7 @@ static void test_chaos_kill9(void **state) {
         pthread_join(th, NULL); /* r1's stream broke with it */
       }
       rep_start(r);
-      next_kill = now_s() + 0.6 + 0.8 * (rand_r(&seed) % 1000) / 1000.0;
+      next_kill = now_s() + 0.4 + 0.6 * (rand_r(&seed) % 1000) / 1000.0;
     }
     usleep(submitted < runs ? 150000 : 50000);
   }
@@ -549,7 +531,7 @@ static void test_fenced_write(void **state) {
   snprintf(r2->dir, sizeof r2->dir, "/tmp/aerotether-rep-XXXXXX");
   assert_non_null(mkdtemp(r2->dir));
   snprintf(r2->name, sizeof r2->name, "r2");
-  r2->port = free_port();
+  r2->port = pgtest_free_port();
   rep_start(r2);
   kill(reps[0].pid, SIGSTOP);
   pid_t frozen = reps[0].pid;
