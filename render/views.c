@@ -531,10 +531,12 @@ static void tension_color(const render_scene *s, double t, unsigned char c[4]) {
 }
 
 static void draw_tethers(render_scene *s, const render_input *in, const double *pos,
-                         render_layer layer, double width, const unsigned char *flat) {
+                         const unsigned char *broken, render_layer layer, double width,
+                         const unsigned char *flat) {
   if (in->o->hide & RENDER_HIDE_TETHERS) return;
   const sim_model *m = in->m;
   for (int e = 0; e < m->n_elements; e++) {
+    if (broken && broken[e]) continue; /* a removed element: the line's parts fly free */
     const sim_element *el = &m->elements[e];
     unsigned char c[4];
     if (flat)
@@ -974,6 +976,42 @@ static void trace_inset(render_scene *s, const render_input *in, const layout *L
                      RENDER_AX_RIGHT, RENDER_AY_MIDDLE, 0, 0, C_TEXT2, "x right, y up");
 }
 
+static void chart_margins(render_scene *s, const layout *L, const render_opts *o);
+
+/* What the views of the world start from: the layout, the viewport (a chart's margins,
+ * or the 3D view right of a left panel of panel_w_ui UI units, 0 = none), the tension
+ * colour scale, the aerostat point (-1 = none) and its attitude in the wind at it. */
+typedef struct view_base {
+  layout L;
+  double panel_w;               /* left panel (px), 0 = none */
+  int ia;                       /* the aerostat point, -1 = none */
+  double wind[3], eul[3], R[9]; /* wind at the aerostat (m/s), its attitude, rotation */
+} view_base;
+
+enum { VIEW_CHART = -1 };
+
+static void view_begin(render_scene *s, const render_input *in, double panel_w_ui, view_base *v) {
+  const render_opts *o = in->o;
+  v->L = make_layout(s, o);
+  const layout *L = &v->L;
+  s->ui = L->ui;
+  v->panel_w = 0.0;
+  if (panel_w_ui == VIEW_CHART) {
+    chart_margins(s, L, o);
+  } else {
+    v->panel_w = (o->hide & RENDER_HIDE_OVERLAY) ? 0.0 : panel_w_ui * L->ui;
+    s->vp[0] = (int)lrint(v->panel_w + 8.0 * L->ui);
+    s->vp[1] = (int)lrint(L->header_h);
+    s->vp[2] = (int)lrint(s->width - v->panel_w - L->right_w - 16.0 * L->ui);
+    s->vp[3] = (int)lrint(s->height - L->header_h - L->bottom_h);
+  }
+  tension_scale(s, in);
+  v->ia = render_aerostat_point(in->m);
+  render_wind_at_aerostat(in->m, in->st, v->wind);
+  render_attitude(in->m, in->st, v->wind, v->eul);
+  render_euler_matrix(v->eul, v->R);
+}
+
 static int view_system(render_scene *s, const render_input *in, char *err, size_t errlen) {
   (void)err;
   (void)errlen;
@@ -981,19 +1019,11 @@ static int view_system(render_scene *s, const render_input *in, char *err, size_
   const render_state *st = in->st;
   const render_opts *o = in->o;
   const double *pos = st->pos;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  s->vp[0] = (int)lrint(8.0 * L.ui);
-  s->vp[1] = (int)lrint(L.header_h);
-  s->vp[2] = (int)lrint(s->width - L.right_w - 16.0 * L.ui);
-  s->vp[3] = (int)lrint(s->height - L.header_h - L.bottom_h);
-  tension_scale(s, in);
-
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, 0.0, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *R = v.R;
   const double *pa = ia >= 0 ? pos + 3 * m->point_node[ia] : NULL;
   double brad = mesh_radius(in->mesh);
 
@@ -1076,7 +1106,7 @@ static int view_system(render_scene *s, const render_input *in, char *err, size_
                        lw);
     }
   }
-  draw_tethers(s, in, pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, pos, glyph, R, 1, &L);
   placer pl = {.bx0 = content[0],
                .by0 = content[1],
@@ -1266,15 +1296,11 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  chart_margins(s, &L, o);
-  tension_scale(s, in);
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, VIEW_CHART, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *R = v.R;
   double a = o->profile_axis_given ? o->profile_azimuth_rad : atan2(m->wind_dir[1], m->wind_dir[0]);
   chart c;
   c.ar[0] = cos(a);
@@ -1343,7 +1369,8 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
     double w = st->n_frames > 1 ? (double)f / (st->n_frames - 1) : 1.0;
     unsigned char col[4] = {(unsigned char)lrint(185 - 60 * w), (unsigned char)lrint(192 - 55 * w),
                             (unsigned char)lrint(206 - 40 * w), 255};
-    draw_tethers(s, in, st->frames[f].pos, RENDER_LAYER_UNDER, fmax(1.0, 1.6 * L.ui), col);
+    draw_tethers(s, in, st->frames[f].pos, st->frames[f].elem_broken, RENDER_LAYER_UNDER,
+                 fmax(1.0, 1.6 * L.ui), col);
     if (ia >= 0) {
       const double *pf = st->frames[f].pos + 3 * m->point_node[ia];
       int nseg = 32;
@@ -1367,7 +1394,7 @@ static int view_profile(render_scene *s, const render_input *in, char *err, size
       render_scene_seg(s, RENDER_LAYER_WORLD, p0, p1, C_TRACE, fmax(1.0, 1.3 * L.ui));
     }
   }
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, st->pos, 3.0 * s->world_per_px * L.ui, R, 1, &L);
   if (pa) {
     double len[3];
@@ -1420,15 +1447,11 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  chart_margins(s, &L, o);
-  tension_scale(s, in);
-  int ia = render_aerostat_point(m);
-  double wind[3], eul[3], R[9];
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, VIEW_CHART, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double *wind = v.wind, *eul = v.eul, *R = v.R;
   const double *pa = ia >= 0 ? st->pos + 3 * m->point_node[ia] : NULL;
   double brad = mesh_radius(in->mesh);
   chart c = {.ar = {1, 0, 0}, .au = {0, 1, 0}};
@@ -1487,7 +1510,7 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
   chart_grid(s, &c, &L, "x (m)", "y (m)", (o->hide & RENDER_HIDE_OVERLAY) != 0);
   placer pl = {
       .bx0 = s->vp[0], .by0 = s->vp[1], .bx1 = s->vp[0] + s->vp[2], .by1 = s->vp[1] + s->vp[3]};
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, L.lw_tether, NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, L.lw_tether, NULL);
   draw_points(s, in, &sh, st->pos, 4.0 * s->world_per_px * L.ui, R, 0, &L);
   /* trace and heading marks, above everything but the current body */
   if (st->trace.n > 1) {
@@ -1549,6 +1572,25 @@ static int view_track(render_scene *s, const render_input *in, char *err, size_t
       }
     }
   }
+  /* run events (tether breaks): a red cross where the aerostat was, with what and when */
+  for (int i = 0; i < st->n_marks; i++) {
+    static const unsigned char cr[4] = {204, 40, 40, 255};
+    const double *q = st->marks[i].pos, h = 9.0 * L.ui * s->world_per_px, zt = ztop + 3.0;
+    double a0[3] = {q[0] - h, q[1] - h, zt}, a1[3] = {q[0] + h, q[1] + h, zt};
+    double b0[3] = {q[0] - h, q[1] + h, zt}, b1[3] = {q[0] + h, q[1] - h, zt};
+    render_scene_seg(s, RENDER_LAYER_WORLD, a0, a1, cr, fmax(2.0, 3.0 * L.ui));
+    render_scene_seg(s, RENDER_LAYER_WORLD, b0, b1, cr, fmax(2.0, 3.0 * L.ui));
+    double px[2];
+    if (!render_scene_project(s, q, px, NULL)) continue;
+    if (!(o->hide & RENDER_HIDE_LABELS)) {
+      static const int pref[6] = {5, 4, 2, 3, 1, 0}; /* above or below first */
+      char t[96];
+      snprintf(t, sizeof t, "%s, t = %.4g s", st->marks[i].label, st->marks[i].t);
+      place_label(s, &pl, in, px[0], px[1], 12.0 * L.ui, L.f_small, 1, cr, 1, pref, 6, t);
+    }
+    double hm = h / s->world_per_px;
+    placer_block(&pl, px[0] - hm, px[1] - hm, px[0] + hm, px[1] + hm);
+  }
   if (pa) {
     double len[3];
     axes_lengths(in, 30.0 * L.ui * s->world_per_px, len);
@@ -1598,23 +1640,17 @@ static int view_attitude(render_scene *s, const render_input *in, char *err, siz
   const sim_model *m = in->m;
   const render_state *st = in->st;
   const render_opts *o = in->o;
-  int ia = render_aerostat_point(m);
-  if (ia < 0) {
+  if (render_aerostat_point(m) < 0) {
     snprintf(err, errlen, "attitude view: the model has no aerostat point (is_aerostat)");
     return -1;
   }
-  layout L = make_layout(s, o);
-  s->ui = L.ui;
-  double panel_w = (o->hide & RENDER_HIDE_OVERLAY) ? 0.0 : 318.0 * L.ui;
-  s->vp[0] = (int)lrint(panel_w + 8.0 * L.ui);
-  s->vp[1] = (int)lrint(L.header_h);
-  s->vp[2] = (int)lrint(s->width - panel_w - L.right_w - 16.0 * L.ui);
-  s->vp[3] = (int)lrint(s->height - L.header_h - L.bottom_h);
-  tension_scale(s, in);
-  double wind[3], eul[3], R[9], vel[3] = {0, 0, 0};
-  render_wind_at_aerostat(m, st, wind);
-  render_attitude(m, st, wind, eul);
-  render_euler_matrix(eul, R);
+  view_base v;
+  view_begin(s, in, 318.0, &v);
+  const layout L = v.L;
+  const int ia = v.ia;
+  const double panel_w = v.panel_w;
+  const double *wind = v.wind, *eul = v.eul, *R = v.R;
+  double vel[3] = {0, 0, 0};
   if (st->has_velocity) memcpy(vel, st->aerostat_vel, sizeof vel);
   const double *pa = st->pos + 3 * m->point_node[ia];
   double brad = fmax(mesh_radius(in->mesh), 0.5);
@@ -1676,7 +1712,7 @@ static int view_attitude(render_scene *s, const render_input *in, char *err, siz
       render_scene_seg(s, RENDER_LAYER_WORLD, q0, q1, cg, fmax(1.0, L.ui));
     }
   }
-  draw_tethers(s, in, st->pos, RENDER_LAYER_WORLD, fmax(2.0, 3.5 * L.ui), NULL);
+  draw_tethers(s, in, st->pos, st->elem_broken, RENDER_LAYER_WORLD, fmax(2.0, 3.5 * L.ui), NULL);
   draw_points(s, in, &sh, st->pos, 0.05 * brad, R, 0, &L);
   placer pl = {.bx0 = content[0],
                .by0 = content[1],
