@@ -482,9 +482,10 @@ static void test_examples_parse(void **state) {
     api_batch_kind kind;
     int runs;
   } ex[] = {{"lar-table-grid", API_BATCH_SWEEP, 60},
+            {"lar-streamlined-table-grid", API_BATCH_SWEEP, 60},
             {"tcom365-storm-monte-carlo", API_BATCH_MONTE_CARLO, 20},
             {"lar-gain-search", API_BATCH_SEARCH, 80}};
-  for (int i = 0; i < 3; i++) {
+  for (int i = 0; i < (int)(sizeof ex / sizeof ex[0]); i++) {
     char path[256];
     snprintf(path, sizeof path, "api/examples/batches/%s.json", ex[i].file);
     size_t len = 0;
