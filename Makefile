@@ -6,6 +6,8 @@
 #   make asan       the whole suite under ASan/UBSan (= make SANITIZER=address,undefined test)
 #   make tsan       the server tests under ThreadSanitizer (tests/tsan.supp: uninstrumented libs)
 #   make chaos      the service under attack and faults (tests/chaos/chaos.sh, a few minutes)
+#   make chaos-pg   3 replicas on one PostgreSQL under kill -9 (heavier than in make test)
+#   make bench-pg   PostgreSQL vs SQLite store benchmarks (claims, latency, status p99, grid)
 #   make clean
 
 CC       ?= cc
@@ -17,9 +19,13 @@ PORT     ?= 8080
 PKGS     := libcjson:libcjson-dev cmocka:libcmocka-dev libmicrohttpd:libmicrohttpd-dev \
             sqlite3:libsqlite3-dev libcurl:libcurl4-openssl-dev osmesa:libosmesa6-dev \
             libpng:libpng-dev freetype2:libfreetype-dev lapacke:liblapacke-dev \
-            nettle:nettle-dev zlib:zlib1g-dev
-# Files that must exist (path:Debian package).
+            nettle:nettle-dev zlib:zlib1g-dev libpq:libpq-dev
+# Files that must exist (path:Debian package). PostgreSQL's server: the tests start one
+# (tests/pgtest.c); python3-yaml: the deploy lint (tools/lint_deploy.py); node and npm: the
+# OpenAPI checks (tests/test_openapi.c).
 FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core \
+            /usr/lib/postgresql/15/bin/initdb:postgresql \
+            /usr/lib/python3/dist-packages/yaml/__init__.py:python3-yaml \
             /usr/bin/node:nodejs /usr/bin/npm:npm
 PKG_NAMES := $(foreach p,$(PKGS),$(word 1,$(subst :, ,$(p))))
 
@@ -44,7 +50,7 @@ endif
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_NAMES) 2>/dev/null)
 # libOSMesa is not linked: render/gl_osmesa.c dlopens it at the first render context, so
 # the commands that never render do not load the GL stack (its headers are still needed).
-PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib 2>/dev/null) -ldl
+PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib libpq 2>/dev/null) -ldl
 CURL_LIBS  = $(shell pkg-config --libs libcurl 2>/dev/null)
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null) $(CURL_LIBS)
 
@@ -62,7 +68,7 @@ TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
 .PHONY: npm-tools
-.PHONY: all test asan tsan tsan-run chaos bench bench-instr bench-turb serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -101,7 +107,7 @@ $(BIN): $(BUILD)/server/main.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
-                  $(BUILD)/tests/http_client.o $(BUILD)/libaerotether.a
+                  $(BUILD)/tests/http_client.o $(BUILD)/tests/pgtest.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 test: deps npm-tools
@@ -123,7 +129,7 @@ asan:
 
 # The tests that run the service's threads (HTTP, event streams, workers, store, renders).
 SERVER_TESTS := test_http test_http_hardening test_jobs test_pool test_server_analysis \
-                test_render_http test_store_sqlite test_metrics test_traj
+                test_render_http test_store test_metrics test_traj
 tsan: deps
 	@$(MAKE) --no-print-directory SANITIZER=thread tsan-run
 
@@ -134,6 +140,18 @@ tsan-run:
 
 chaos: all
 	sh tests/chaos/chaos.sh $(BIN)
+
+# The multi-replica chaos test, heavier than in `make test`: 3 replicas on one PostgreSQL,
+# 120 runs, 40 kill -9 (tests/test_pg_replicas.c).
+chaos-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/tests/test_pg_replicas $(BIN)
+	PG_CHAOS_RUNS=120 PG_CHAOS_KILLS=40 sh tests/run.sh $(BUILD) $(BUILD)/tests/test_pg_replicas
+
+# PostgreSQL vs SQLite: claims, submission -> first progress, status p99, a grid on 1 vs 2
+# replicas (tests/bench/bench_pg.c; starts its own PostgreSQL).
+bench-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/bench_pg $(BIN)
+	AEROTETHER_BIN=$(BIN) $(BUILD)/bench_pg
 
 # The validation record (issue 16): every reproduction case, docs/validation.md and its plots.
 # The plots need Debian's matplotlib (installed here, not for `make test`, which runs the
@@ -150,6 +168,11 @@ $(BUILD)/coef_example: $(BUILD)/tools/coef_example.o $(BUILD)/tests/models.o $(B
 
 $(BUILD)/bench: $(BUILD)/tests/bench/bench.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
+
+$(BUILD)/bench_pg: $(BUILD)/tests/bench/bench_pg.o $(BUILD)/tests/pgtest.o \
+                   $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
+                   $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/bench_render: $(BUILD)/tests/bench/bench_render.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
