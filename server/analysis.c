@@ -4,7 +4,6 @@
 
 #include <errno.h>
 #include <poll.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,26 +53,13 @@ void analysis_job_free(analysis_job *j) {
   free(j);
 }
 
-static void set_problem(analysis_job *j, int status, const char *slug, const char *title,
-                        const char *fmt, ...) __attribute__((format(printf, 5, 6)));
-static void set_problem(analysis_job *j, int status, const char *slug, const char *title,
-                        const char *fmt, ...) {
-  j->status = status;
-  j->slug = slug;
-  j->title = title;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(j->detail, sizeof j->detail, fmt, ap);
-  va_end(ap);
-}
-
 static void set_json(analysis_job *j, cJSON *o) {
   j->json = cJSON_PrintUnformatted(o);
   cJSON_Delete(o);
   if (j->json)
-    j->status = 200;
+    j->out.status = 200;
   else
-    set_problem(j, 500, "internal", "Internal server error", "out of memory");
+    outcome_problem(&j->out, 500, "internal", "Internal server error", "out of memory");
 }
 
 /* 1 when the peer has closed the connection (EOF or an error on the socket). */
@@ -107,8 +93,8 @@ static int job_stop(void *user) {
 
 static void validation_problem(analysis_job *j, const char *what, const char *noun) {
   int n = j->errs ? j->errs->n : 0;
-  set_problem(j, 400, "validation", what, "the %s has %d error%s%s", noun, n, n == 1 ? "" : "s",
-              j->errs && j->errs->truncated ? " (list truncated)" : "");
+  outcome_problem(&j->out, 400, "validation", what, "the %s has %d error%s%s", noun, n,
+                  n == 1 ? "" : "s", j->errs && j->errs->truncated ? " (list truncated)" : "");
 }
 
 /* The text-in analyses (design, single-tether statics): fast, not interruptible. */
@@ -146,8 +132,8 @@ static void run_scenario(analysis_job *j) {
                    "the network has %ld free nodes; synchronous %s take at most %ld (submit a "
                    "run: it starts from the static equilibrium)",
                    n_free, kind_what[j->kind], max_free);
-    set_problem(j, 422, "too-large", "Too large to solve now", "%s", "");
-    j->detail[0] = 0;
+    outcome_problem(&j->out, 422, "too-large", "Too large to solve now", "%s", "");
+    j->out.detail[0] = 0;
     return;
   }
   sc->relax.cancel = (sim_cancel){.stop = job_stop, .user = j};
@@ -167,24 +153,25 @@ static void run_scenario(analysis_job *j) {
   if (rc == SIM_CANCELLED || why != POOL_CANCEL_NONE) {
     j->cancel_reason = why;
     if (why == POOL_CANCEL_SHUTDOWN) {
-      set_problem(j, 503, "shutting-down", "Shutting down",
-                  "the server is stopping; the %s was abandoned", kind_what[j->kind]);
-      j->retry_after_s = 5;
+      outcome_problem(&j->out, 503, "shutting-down", "Shutting down",
+                      "the server is stopping; the %s was abandoned", kind_what[j->kind]);
+      j->out.retry_after_s = 5;
     } else if (why == POOL_CANCEL_DISCONNECT) {
-      set_problem(j, 503, "client-gone", "Client gone", "the client closed the connection");
+      outcome_problem(&j->out, 503, "client-gone", "Client gone",
+                      "the client closed the connection");
     } else {
-      set_problem(j, 503, "analysis-timeout", "Analysis budget exceeded",
-                  "the %s took more than this server's budget of %g s of wall time "
-                  "(--analysis-timeout) and was stopped; submit a run (POST /v1/runs, it "
-                  "starts from the static equilibrium with no time limit), or make the "
-                  "network smaller",
-                  kind_what[j->kind], j->budget_s);
+      outcome_problem(&j->out, 503, "analysis-timeout", "Analysis budget exceeded",
+                      "the %s took more than this server's budget of %g s of wall time "
+                      "(--analysis-timeout) and was stopped; submit a run (POST /v1/runs, it "
+                      "starts from the static equilibrium with no time limit), or make the "
+                      "network smaller",
+                      kind_what[j->kind], j->budget_s);
     }
   } else if (rc == SIM_ENOMEM) {
-    set_problem(j, 500, "internal", "Internal server error", "out of memory");
+    outcome_problem(&j->out, 500, "internal", "Internal server error", "out of memory");
   } else {
-    set_problem(j, 422, "no-equilibrium", "No static equilibrium", "%s: %s", err.where,
-                err.message);
+    outcome_problem(&j->out, 422, "no-equilibrium", "No static equilibrium", "%s: %s", err.where,
+                    err.message);
   }
 }
 
@@ -196,12 +183,12 @@ static void job_run(pool_task *t, void **local) {
   j->last_peek_s = t0;
   j->errs = calloc(1, sizeof *j->errs);
   if (!j->errs) {
-    set_problem(j, 500, "internal", "Internal server error", "out of memory");
+    outcome_problem(&j->out, 500, "internal", "Internal server error", "out of memory");
     return;
   }
   if (atomic_load(&t->cancel) == POOL_CANCEL_SHUTDOWN) {
-    set_problem(j, 503, "shutting-down", "Shutting down", "the server is stopping");
-    j->retry_after_s = 5;
+    outcome_problem(&j->out, 503, "shutting-down", "Shutting down", "the server is stopping");
+    j->out.retry_after_s = 5;
     return;
   }
   if (j->kind == ANALYSIS_DESIGN) {
@@ -223,14 +210,14 @@ static void job_run(pool_task *t, void **local) {
 
 static void job_done(pool_task *t) {
   analysis_job *j = (analysis_job *)t;
-  j->done(j->done_arg); /* the last touch: the connection may free j at once */
+  outcome_done(&j->out); /* the last touch: the connection may free j at once */
 }
 
 static void job_dropped(pool_task *t) {
   analysis_job *j = (analysis_job *)t;
-  set_problem(j, 503, "shutting-down", "Shutting down", "the server is stopping");
-  j->retry_after_s = 5;
-  j->done(j->done_arg);
+  outcome_problem(&j->out, 503, "shutting-down", "Shutting down", "the server is stopping");
+  j->out.retry_after_s = 5;
+  outcome_done(&j->out);
 }
 
 pool_lane_config analysis_lane_config(int threads, int queue_max) {
@@ -249,15 +236,15 @@ void analysis_submit(task_pool *p, analysis_job *j) {
   int rc = pool_submit(p, &j->task, 0);
   if (rc == POOL_OK) return;
   if (rc == POOL_STOPPING) {
-    set_problem(j, 503, "shutting-down", "Shutting down", "the server is stopping");
-    j->retry_after_s = 5;
+    outcome_problem(&j->out, 503, "shutting-down", "Shutting down", "the server is stopping");
+    j->out.retry_after_s = 5;
   } else {
     pool_lane_stats ls;
     pool_stats(p, POOL_LANE_ANALYSIS, &ls);
-    j->retry_after_s = pool_retry_after_s(p, POOL_LANE_ANALYSIS, 60);
-    set_problem(j, 503, "analysis-busy", "Analyses busy",
-                "%d analyses are running and %d waiting (the limit); retry in %d s", ls.running,
-                ls.queued, j->retry_after_s);
+    j->out.retry_after_s = pool_retry_after_s(p, POOL_LANE_ANALYSIS, 60);
+    outcome_problem(&j->out, 503, "analysis-busy", "Analyses busy",
+                    "%d analyses are running and %d waiting (the limit); retry in %d s", ls.running,
+                    ls.queued, j->out.retry_after_s);
   }
-  j->done(j->done_arg);
+  outcome_done(&j->out);
 }

@@ -7,7 +7,7 @@
  * turns the body into an analysis_job, suspends its connection and submits the job to the
  * pool's analysis lane (a few threads, a short bounded queue: full -> 503 + Retry-After).
  * The pool thread parses and validates the body (the server's limits included), solves,
- * and stores the outcome (the 200 JSON text, or a problem: status, slug, title, detail,
+ * and stores the outcome (the 200 JSON text, or a problem: server/outcome.h, plus the
  * errors) in the job, then calls done, which resumes the connection; http.c replies from
  * the job through its one error path.
  *
@@ -30,6 +30,7 @@
 
 #include "api/scenario.h"
 #include "server/limits.h"
+#include "server/outcome.h"
 #include "server/pool.h"
 
 typedef enum {
@@ -49,18 +50,11 @@ typedef struct analysis_job {
   double budget_s; /* wall-clock budget on the pool thread (s) */
   int client_fd;   /* the connection's socket, peeked for a disconnect; -1 = none */
   /* out */
-  int status;        /* 200, or the problem's status */
+  task_outcome out;  /* 200 or the problem; done resumes the request */
   char *json;        /* 200: the answer (owned) */
-  const char *slug;  /* problem type slug (static) */
-  const char *title; /* problem title (static) */
-  char detail[640];
   api_errors *errs;  /* validation errors, pointers into the body (owned; NULL = none) */
-  int retry_after_s; /* > 0: send Retry-After */
   double wall_s;     /* time on the pool thread (s) */
   int cancel_reason; /* pool_cancel that stopped it, 0 = none */
-  /* completion: called once, by the pool thread or by analysis_submit on refusal */
-  void (*done)(void *arg);
-  void *done_arg;
   double deadline_s, last_peek_s; /* monotonic (s), pool thread only */
 } analysis_job;
 

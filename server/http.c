@@ -713,21 +713,37 @@ static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r) {
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
-/* POST /v1/design, /v1/statics, /v1/stability: on the pool's analysis lane (server/analysis.h),
- * never on this thread. The connection is suspended until the job is done. */
-static void analysis_resume(void *arg) {
+/* ---- requests that wait on the pool (server/outcome.h) --------------------------- */
+
+static void resume_request(void *arg) {
   MHD_resume_connection(arg);
 }
 
+/* o's task, once done, resumes c (which the caller suspends before it submits the task:
+ * the pool thread may finish, and resume, before the submitter returns). */
+static void await_outcome(struct MHD_Connection *c, task_outcome *o) {
+  o->done = resume_request;
+  o->done_arg = c;
+}
+
+/* The problem a task left (errs: its validation errors, keyed by key; may be NULL). */
+static enum MHD_Result outcome_reply(server *s, struct MHD_Connection *c, req *r,
+                                     const task_outcome *o, const api_errors *errs,
+                                     const char *key) {
+  char ra[16];
+  snprintf(ra, sizeof ra, "%d", o->retry_after_s);
+  const char *hdrs[] = {o->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
+  return problem(s, c, r, (unsigned)o->status, o->slug, o->title, o->detail[0] ? o->detail : NULL,
+                 errs, key, hdrs);
+}
+
+/* POST /v1/design, /v1/statics, /v1/stability: on the pool's analysis lane (server/analysis.h),
+ * never on this thread. The connection is suspended until the job is done. */
 static enum MHD_Result analysis_reply(server *s, struct MHD_Connection *c, req *r) {
   const analysis_job *j = r->ajob;
-  if (j->status == MHD_HTTP_OK)
+  if (j->out.status == MHD_HTTP_OK)
     return reply_text(s, c, r, MHD_HTTP_OK, "application/json", j->json, strlen(j->json));
-  char ra[16];
-  snprintf(ra, sizeof ra, "%d", j->retry_after_s);
-  const char *hdrs[] = {j->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
-  return problem(s, c, r, (unsigned)j->status, j->slug, j->title, j->detail[0] ? j->detail : NULL,
-                 j->errs && j->errs->n ? j->errs : NULL, "pointer", hdrs);
+  return outcome_reply(s, c, r, &j->out, j->errs && j->errs->n ? j->errs : NULL, "pointer");
 }
 
 static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, analysis_kind kind) {
@@ -737,9 +753,7 @@ static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, a
   r->ajob = analysis_job_new(kind, r->body ? r->body : "", r->len, &s->limits,
                              s->cfg.analysis_timeout_s, ci ? ci->connect_fd : -1);
   if (!r->ajob) return internal_error(s, c, r, "out of memory");
-  r->ajob->done = analysis_resume;
-  r->ajob->done_arg = c;
-  /* Suspend first: the pool thread may finish (and resume) before we return. */
+  await_outcome(c, &r->ajob->out);
   MHD_suspend_connection(c);
   analysis_submit(s->pool, r->ajob);
   return MHD_YES;
@@ -1218,25 +1232,15 @@ static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char 
   return MHD_YES;
 }
 
-static void render_resume(void *arg) {
-  MHD_resume_connection(arg);
-}
-
 /* Replies from a finished job: the PNG (200), 304, or its problem. */
 static enum MHD_Result render_reply(server *s, struct MHD_Connection *c, req *r) {
   rhttp_job *j = r->job;
-  char ra[16];
-  snprintf(ra, sizeof ra, "%d", j->retry_after_s);
-  const char *hdrs[] = {j->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
-  if (j->status != 200 && j->status != 304) {
-    if (j->param[0]) {
-      api_errors e = {0};
-      api_errors_add(&e, j->param, "%s", j->message);
-      return problem(s, c, r, (unsigned)j->status, j->slug, j->title, NULL, &e, "parameter", hdrs);
-    }
-    return problem(s, c, r, (unsigned)j->status, j->slug, j->title, j->detail, NULL, NULL, hdrs);
+  if (j->out.status != 200 && j->out.status != 304) {
+    api_errors e = {0};
+    if (j->param[0]) api_errors_add(&e, j->param, "%s", j->message);
+    return outcome_reply(s, c, r, &j->out, j->param[0] ? &e : NULL, "parameter");
   }
-  struct MHD_Response *resp = j->status == 304
+  struct MHD_Response *resp = j->out.status == 304
                                   ? MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT)
                                   : buffer_response(r, (const char *)j->png, j->len, "image/png");
   if (!resp) return internal_error(s, c, r, "out of memory");
@@ -1250,7 +1254,7 @@ static enum MHD_Result render_reply(server *s, struct MHD_Connection *c, req *r)
     snprintf(t, sizeof t, "%.6g", j->t_used_s);
     MHD_add_response_header(resp, "X-Render-T-S", t);
   }
-  return reply(s, c, r, (unsigned)j->status, resp);
+  return reply(s, c, r, (unsigned)j->out.status, resp);
 }
 
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
@@ -1283,11 +1287,9 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
   r->job = rhttp_job_new(run.id, run.scenario, run_state_terminal(run.state), &p);
   store_run_clear(&run);
   if (!r->job) return internal_error(s, c, r, "out of memory");
-  r->job->done = render_resume;
-  r->job->done_arg = c;
+  await_outcome(c, &r->job->out);
   if (rhttp_prepare(s->render, r->job, header(c, "If-None-Match")) == RHTTP_DONE)
     return render_reply(s, c, r);
-  /* Suspend first: the render thread may finish (and resume) before we return. */
   MHD_suspend_connection(c);
   rhttp_submit(s->render, r->job);
   return MHD_YES;

@@ -211,26 +211,10 @@ void rhttp_job_free(rhttp_job *j) {
   free(j);
 }
 
-static void set_problem(rhttp_job *j, int status, const char *slug, const char *title,
-                        const char *fmt, ...) __attribute__((format(printf, 5, 6)));
-static void set_problem(rhttp_job *j, int status, const char *slug, const char *title,
-                        const char *fmt, ...) {
-  j->status = status;
-  j->slug = slug;
-  j->title = title;
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(j->detail, sizeof j->detail, fmt, ap);
-  va_end(ap);
-}
-
 static void set_param_problem(rhttp_job *j, const char *param, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 static void set_param_problem(rhttp_job *j, const char *param, const char *fmt, ...) {
-  j->status = 400;
-  j->slug = "bad-parameter";
-  j->title = "Invalid query parameter";
-  j->detail[0] = 0;
+  outcome_problem(&j->out, 400, "bad-parameter", "Invalid query parameter", "%s", "");
   snprintf(j->param, sizeof j->param, "%s", param);
   va_list ap;
   va_start(ap, fmt);
@@ -407,13 +391,14 @@ int rhttp_prepare(rhttp_pool *pool, rhttp_job *j, const char *if_none_match) {
   double last = 0;
   int rc = api_traj_last_time(path, &last);
   if (rc < 0) {
-    set_problem(j, 500, "internal", "Internal server error", "cannot read the trajectory file");
+    outcome_problem(&j->out, 500, "internal", "Internal server error",
+                    "cannot read the trajectory file");
     return RHTTP_DONE;
   }
   if (rc == 0) {
-    set_problem(j, 409, "no-sample", "No sample yet",
-                "the run has no sampled state yet; retry in a moment");
-    j->retry_after_s = 1;
+    outcome_problem(&j->out, 409, "no-sample", "No sample yet",
+                    "the run has no sampled state yet; retry in a moment");
+    j->out.retry_after_s = 1;
     return RHTTP_DONE;
   }
   char tkey[64];
@@ -441,7 +426,7 @@ int rhttp_prepare(rhttp_pool *pool, rhttp_job *j, const char *if_none_match) {
     char tag[24];
     snprintf(tag, sizeof tag, "\"%s\"", j->key_hash);
     if (strstr(if_none_match, tag) || strcmp(if_none_match, "*") == 0) {
-      j->status = 304;
+      j->out.status = 304;
       j->cache_hit = 1;
       return RHTTP_DONE;
     }
@@ -452,7 +437,7 @@ int rhttp_prepare(rhttp_pool *pool, rhttp_job *j, const char *if_none_match) {
     if (png && len > 8) {
       j->png = png;
       j->len = len;
-      j->status = 200;
+      j->out.status = 200;
       j->cache_hit = 1;
       j->t_used_s = -1; /* unknown unless the sidecar says */
       char tp[4300];
@@ -474,7 +459,7 @@ static void render_task_run(pool_task *t, void **local);
 
 static void render_task_done(pool_task *t) {
   rhttp_job *j = (rhttp_job *)((char *)t - offsetof(rhttp_job, task));
-  j->done(j->done_arg); /* the last touch: the connection may free j at once */
+  outcome_done(&j->out); /* the last touch: the connection may free j at once */
 }
 
 void rhttp_submit(rhttp_pool *pool, rhttp_job *j) {
@@ -486,16 +471,16 @@ void rhttp_submit(rhttp_pool *pool, rhttp_job *j) {
   int rc = pool_submit(pool->tp, &j->task, 0);
   if (rc == POOL_OK) return;
   if (rc == POOL_STOPPING) {
-    set_problem(j, 503, "shutting-down", "Shutting down", "the server is stopping");
+    outcome_problem(&j->out, 503, "shutting-down", "Shutting down", "the server is stopping");
   } else {
     pool_lane_stats ls;
     pool_stats(pool->tp, POOL_LANE_RENDER, &ls);
-    set_problem(j, 503, "render-busy", "Renderer busy",
-                "%d renders are waiting (the limit); retry in a second", ls.queue_max);
+    outcome_problem(&j->out, 503, "render-busy", "Renderer busy",
+                    "%d renders are waiting (the limit); retry in a second", ls.queue_max);
   }
-  j->retry_after_s = rc == POOL_STOPPING ? 5 : 1;
+  j->out.retry_after_s = rc == POOL_STOPPING ? 5 : 1;
   metrics_render_done(pool->m, -1, 0);
-  j->done(j->done_arg);
+  outcome_done(&j->out);
 }
 
 /* ---- render-thread side -------------------------------------------------------------- */
@@ -511,14 +496,14 @@ static void render_job(rhttp_pool *pool, rthread *th, rhttp_job *j) {
   memset(&drawn, 0, sizeof drawn);
 
   if (!th->ctx) {
-    set_problem(j, 503, "render-unavailable", "Rendering unavailable",
-                "this server cannot render: %s", th->err);
+    outcome_problem(&j->out, 503, "render-unavailable", "Rendering unavailable",
+                    "this server cannot render: %s", th->err);
     goto out;
   }
   const char *text = j->scenario;
   if (!errs || api_scenario_parse(text, strlen(text), &sc, errs) != 0) {
-    set_problem(j, 500, "internal", "Internal server error",
-                "the stored scenario no longer validates");
+    outcome_problem(&j->out, 500, "internal", "Internal server error",
+                    "the stored scenario no longer validates");
     goto out;
   }
   char msg[256];
@@ -545,21 +530,21 @@ static void render_job(rhttp_pool *pool, rthread *th, rhttp_job *j) {
   int rc =
       rrun_recorded(th->ctx, sc, path, &j->p, cutoff, &j->png, &j->len, &drawn, msg, sizeof msg);
   if (rc == RRUN_NO_ROW) {
-    set_problem(j, 409, "no-sample", "No sample yet", "the run has no sampled state yet");
-    j->retry_after_s = 1;
+    outcome_problem(&j->out, 409, "no-sample", "No sample yet", "the run has no sampled state yet");
+    j->out.retry_after_s = 1;
     goto out;
   }
   if (rc) {
-    set_problem(j, 500, "internal", "Internal server error", "render: %s", msg);
+    outcome_problem(&j->out, 500, "internal", "Internal server error", "render: %s", msg);
     goto out;
   }
-  j->status = 200;
+  j->out.status = 200;
   j->t_used_s = drawn.t_s;
   cache_put(pool, j);
 out:
   clock_gettime(CLOCK_MONOTONIC, &t1);
   j->render_ms = 1e3 * (double)(t1.tv_sec - t0.tv_sec) + 1e-6 * (double)(t1.tv_nsec - t0.tv_nsec);
-  if (j->status == 200) metrics_render_done(pool->m, 0, j->render_ms * 1e-3);
+  if (j->out.status == 200) metrics_render_done(pool->m, 0, j->render_ms * 1e-3);
   rrun_drawn_free(&drawn);
   api_scenario_free(sc);
   free(errs);
@@ -572,7 +557,7 @@ static void render_task_run(pool_task *t, void **local) {
   if (!th) { /* the thread's first render: its context, then reused for every render */
     th = calloc(1, sizeof *th);
     if (!th) {
-      set_problem(j, 503, "render-unavailable", "Rendering unavailable", "out of memory");
+      outcome_problem(&j->out, 503, "render-unavailable", "Rendering unavailable", "out of memory");
       return;
     }
     *local = th;
@@ -594,9 +579,9 @@ static void render_local_free(void *local) {
 /* pool_shutdown took the job off the queue: it answers 503 and resumes its connection. */
 static void render_task_dropped(pool_task *t) {
   rhttp_job *j = (rhttp_job *)((char *)t - offsetof(rhttp_job, task));
-  set_problem(j, 503, "shutting-down", "Shutting down", "the server is stopping");
-  j->retry_after_s = 5;
-  j->done(j->done_arg);
+  outcome_problem(&j->out, 503, "shutting-down", "Shutting down", "the server is stopping");
+  j->out.retry_after_s = 5;
+  outcome_done(&j->out);
 }
 
 pool_lane_config rhttp_lane_config(int threads) {

@@ -55,6 +55,7 @@
 
 #include "api/scenario.h"
 #include "server/metrics.h"
+#include "server/outcome.h"
 #include "server/pool.h"
 #include "server/store.h"
 
@@ -109,21 +110,14 @@ typedef struct rhttp_job {
   char path[4200];   /* cache file */
   int cacheable;
   /* out */
-  int status;         /* HTTP status: 200, 304, or a problem's */
-  const char *slug;   /* problem type slug (static) */
-  const char *title;  /* problem title (static) */
-  char detail[320];   /* problem detail */
+  task_outcome out;   /* 200, 304 or the problem; done resumes the request */
   char param[32];     /* the query parameter at fault, "" if none */
   char message[320];  /* its message */
-  int retry_after_s;  /* > 0: send Retry-After */
   unsigned char *png; /* owned */
   size_t len;
   double t_used_s; /* simulated time of the state drawn (s) */
   int cache_hit;
-  double render_ms; /* wall time of the render (ms), 0 on a hit */
-  /* completion: called once by the render thread (or by rhttp_submit on refusal) */
-  void (*done)(void *arg);
-  void *done_arg;
+  double render_ms;         /* wall time of the render (ms), 0 on a hit */
   pool_task task;           /* on the server pool's render lane */
   struct rhttp_pool *owner; /* set by rhttp_submit */
 } rhttp_job;

@@ -1,5 +1,5 @@
 /* tests/http_client.c - see tests/http_client.h. */
-#define _DEFAULT_SOURCE /* strncasecmp */
+#define _DEFAULT_SOURCE /* strncasecmp, mkdtemp */
 #include "tests/http_client.h"
 
 #include <curl/curl.h>
@@ -12,6 +12,83 @@
 #include <unistd.h>
 
 #include "tests/support.h"
+
+/* ---- the server under test ------------------------------------------------------- */
+
+server_config test_server_config(void) {
+  server_config cfg = server_default_config();
+  cfg.port = 0;
+  cfg.workers = 1;
+  cfg.http_threads = 2;
+  cfg.heartbeat_s = 0.3;
+  return cfg;
+}
+
+void test_server_restart(test_server *t) {
+  t->cfg.data_dir = t->dir;
+  char err[256] = "";
+  int rc = server_start(&t->cfg, &t->srv, err, sizeof err);
+  if (rc) print_error("server_start: %s\n", err);
+  assert_int_equal(rc, 0);
+  port = server_port(t->srv);
+  assert_true(port > 0);
+}
+
+test_server *test_server_start(const char *tag, const server_config *cfg) {
+  test_server *t = calloc(1, sizeof *t);
+  assert_non_null(t);
+  snprintf(t->dir, sizeof t->dir, "/tmp/aerotether-%s-XXXXXX", tag);
+  assert_non_null(mkdtemp(t->dir));
+  t->cfg = *cfg;
+  test_server_restart(t);
+  return t;
+}
+
+test_server *test_server_start_in(const char *dir, const server_config *cfg) {
+  test_server *t = calloc(1, sizeof *t);
+  assert_non_null(t);
+  snprintf(t->dir, sizeof t->dir, "%s", dir);
+  t->keep_dir = 1;
+  t->cfg = *cfg;
+  test_server_restart(t);
+  return t;
+}
+
+void test_server_halt(test_server *t) {
+  if (t->srv) server_stop(t->srv);
+  t->srv = NULL;
+}
+
+void test_server_stop(test_server *t) {
+  if (!t) return;
+  test_server_halt(t);
+  char cmd[160];
+  snprintf(cmd, sizeof cmd, "rm -rf %s", t->dir);
+  if (!t->keep_dir && system(cmd) != 0) print_error("could not remove %s\n", t->dir);
+  free(t);
+}
+
+static const char tether_fmt[] =
+    "{\"name\":\"%s\",\"points\":["
+    "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"
+    "{\"name\":\"balloon\",\"kind\":\"free\",\"position_m\":[10,0,99],\"mass_kg\":20,"
+    "\"body\":{\"diameter_m\":3,\"drag\":\"sphere_reynolds\",\"net_buoyancy_N\":800}}],"
+    "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"
+    "\"elements\":%d,\"material\":{\"diameter_m\":0.0185,\"youngs_modulus_Pa\":3.74e10,"
+    "\"density_kg_m3\":840,\"cd_normal\":1.2,\"damping_ratio\":0.017}}],"
+    "\"environment\":{\"wind\":{\"profile\":\"power\",\"speed_m_s\":5,\"reference_height_m\":100,"
+    "\"exponent\":0.19,\"direction_deg\":0}},"
+    "\"simulation\":{\"duration_s\":%g,\"dt_s\":0.001,\"output_dt_s\":%g,\"integrator\":\"rk4\""
+    "%s}}";
+
+char *test_tether(const char *name, int elements, double duration_s, double output_dt_s,
+                  const char *sim_extra) {
+  size_t n = sizeof tether_fmt + strlen(name) + strlen(sim_extra) + 128;
+  char *s = malloc(n);
+  assert_non_null(s);
+  snprintf(s, n, tether_fmt, name, elements, duration_s, output_dt_s, sim_extra);
+  return s;
+}
 
 /* ---- HTTP client ---------------------------------------------------------------- */
 

@@ -1,12 +1,48 @@
-/* tests/http_client.h - libcurl client helpers shared by the end-to-end HTTP tests:
- * requests against the in-process server on 127.0.0.1:port, response headers, run
- * submission and polling, and a small JSON-Schema checker for api/openapi.json. */
+/* tests/http_client.h - helpers shared by the end-to-end HTTP tests: the in-process server
+ * in a temporary data directory (start, restart, stop), the tether scenario they submit,
+ * libcurl requests against 127.0.0.1:port, response headers, run submission and polling,
+ * and a small JSON-Schema checker for api/openapi.json. */
 #ifndef TESTS_HTTP_CLIENT_H
 #define TESTS_HTTP_CLIENT_H
 
 #include <stddef.h>
 
 #include <cjson/cJSON.h>
+
+#include "server/serve.h"
+
+/* ---- the server under test ---------------------------------------------------------- */
+
+/* A server in-process on a free port with its own data directory. */
+typedef struct test_server {
+  server *srv;       /* NULL while stopped */
+  server_config cfg; /* as started (data_dir points at dir) */
+  char dir[128];     /* the data directory, /tmp/aerotether-<tag>-XXXXXX */
+  int keep_dir;      /* the caller's directory: test_server_stop leaves it */
+} test_server;
+
+/* The tests' base configuration: a free port, 1 worker, 2 HTTP threads, 0.3 s SSE
+ * heartbeats (the rest: server_default_config). */
+server_config test_server_config(void);
+/* Makes a new data directory /tmp/aerotether-<tag>-XXXXXX and starts a server on it with
+ * cfg (copied; its data_dir is replaced); sets port. Asserts that it starts. */
+test_server *test_server_start(const char *tag, const server_config *cfg);
+/* The same on the existing directory dir, which test_server_stop leaves in place. */
+test_server *test_server_start_in(const char *dir, const server_config *cfg);
+/* Starts t again on the same data directory with t->cfg (after test_server_halt). */
+void test_server_restart(test_server *t);
+/* Stops the server (if running) and keeps the data directory. */
+void test_server_halt(test_server *t);
+/* Stops the server (if running), removes the data directory and frees t (NULL: nothing). */
+void test_server_stop(test_server *t);
+
+/* A balloon on one tether of elements elements, 100 m, in a 5 m/s power-law wind, named
+ * name; sim_extra is appended to the "simulation" object (e.g. ",\"initial\":\"as_given\"",
+ * "" for the defaults). */
+char *test_tether(const char *name, int elements, double duration_s, double output_dt_s,
+                  const char *sim_extra);
+
+/* ---- HTTP client ---------------------------------------------------------------------- */
 
 typedef struct resp {
   long code;

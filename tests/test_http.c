@@ -27,75 +27,40 @@
 
 /* ---- scenarios ------------------------------------------------------------------ */
 
-/* A balloon on one 5-element 100 m tether, started as given. DURATION and OUTPUT_DT
- * are substituted. */
-static const char scenario_fmt[] =
-    "{\"name\":\"%s\",\"points\":["
-    "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"
-    "{\"name\":\"balloon\",\"kind\":\"free\",\"position_m\":[10,0,99],\"mass_kg\":20,"
-    "\"body\":{\"diameter_m\":3,\"drag\":\"sphere_reynolds\",\"net_buoyancy_N\":800}}],"
-    "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"
-    "\"elements\":5,\"material\":{\"diameter_m\":0.0185,\"youngs_modulus_Pa\":3.74e10,"
-    "\"density_kg_m3\":840,\"cd_normal\":1.2,\"damping_ratio\":0.017}}],"
-    "\"environment\":{\"wind\":{\"profile\":\"power\",\"speed_m_s\":5,\"reference_height_m\":100,"
-    "\"exponent\":0.19,\"direction_deg\":0}},"
-    "\"simulation\":{\"duration_s\":%g,\"dt_s\":0.001,\"output_dt_s\":%g,\"integrator\":\"rk4\","
-    "\"initial\":\"as_given\"}}";
-
+/* A balloon on one 5-element 100 m tether, started as given (tests/http_client.h). */
 static char *scenario(const char *name, double duration_s, double output_dt_s) {
-  size_t n = sizeof scenario_fmt + 256;
-  char *s = malloc(n);
-  snprintf(s, n, scenario_fmt, name, duration_s, output_dt_s);
-  return s;
+  return test_tether(name, 5, duration_s, output_dt_s, ",\"initial\":\"as_given\"");
 }
 
 /* ---- server fixtures ------------------------------------------------------------ */
 
-typedef struct fixture {
-  server *srv;
-  char dir[64];
-} fixture;
+typedef test_server fixture; /* tests/http_client.h */
 
 static server_config test_config(const char *dir) {
-  server_config cfg = server_default_config();
-  cfg.port = 0;
+  server_config cfg = test_server_config();
   cfg.data_dir = dir;
   cfg.workers = 2;
   cfg.queue_max = 8;
-  cfg.heartbeat_s = 0.3;
   cfg.progress_interval_s = 0.01;
   cfg.max_body_bytes = 64 * 1024;
-  cfg.http_threads = 2;
   cfg.max_per_ip = 0; /* every client of these tests is 127.0.0.1 (500 streams at once) */
   return cfg;
 }
 
+/* (Re)starts f's server on its data directory with cfg. */
 static void start(fixture *f, const server_config *cfg) {
-  char err[256] = "";
-  int rc = server_start(cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
-  assert_true(port > 0);
+  f->cfg = *cfg;
+  test_server_restart(f);
 }
 
 static int setup(void **state) {
-  fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-http-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  server_config cfg = test_config(f->dir);
-  start(f, &cfg);
-  *state = f;
+  server_config cfg = test_config(NULL);
+  *state = test_server_start("http", &cfg);
   return 0;
 }
 
 static int teardown(void **state) {
-  fixture *f = *state;
-  server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
-  free(f);
+  test_server_stop(*state);
   return 0;
 }
 

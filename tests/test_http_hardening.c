@@ -26,43 +26,28 @@
 #include "server/utf8.h"
 #include "tests/http_client.h"
 
+/* The server of each test starts in the test (test_server_start: its own limits); the
+ * fixture only holds it. */
 typedef struct fixture {
-  server *srv;
-  char dir[64];
+  test_server *t;
 } fixture;
 
-static server_config base_config(const char *dir) {
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = dir;
-  cfg.workers = 1;
-  cfg.http_threads = 2;
-  cfg.heartbeat_s = 0.3;
-  return cfg;
+static server_config base_config(void) {
+  return test_server_config();
 }
 
 static void start(fixture *f, const server_config *cfg) {
-  char err[256] = "";
-  int rc = server_start(cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
+  f->t = test_server_start("harden", cfg);
 }
 
 static int setup(void **state) {
-  fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-harden-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  *state = f;
+  *state = calloc(1, sizeof(fixture));
   return 0;
 }
 
 static int teardown(void **state) {
   fixture *f = *state;
-  server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
+  test_server_stop(f->t);
   free(f);
   return 0;
 }
@@ -133,7 +118,7 @@ static void probe(probes *p) {
  * the server always had, with its default deadlines. */
 static void test_slowloris_keeps_health(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   cfg.max_connections = 64;
   cfg.max_per_ip = 0;
   start(f, &cfg);
@@ -166,7 +151,7 @@ static void test_slowloris_keeps_health(void **state) {
  * body_timeout_s are cut; a per-address limit refuses the connections over it. */
 static void test_request_deadlines_and_per_ip(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   cfg.headers_timeout_s = 1.0;
   cfg.body_timeout_s = 2.0;
   cfg.max_per_ip = 8;
@@ -227,15 +212,20 @@ static long code_of(const char *method, const char *path, const char *body,
  * (DNS rebinding); cross-origin and non-JSON writes are refused (CSRF). */
 static void test_writes_closed_by_default(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
+  start(f, &cfg);
   cfg.bind = "0.0.0.0";
+  char refused[] = "/tmp/aerotether-harden-bind-XXXXXX";
+  assert_non_null(mkdtemp(refused));
+  cfg.data_dir = refused;
   server *s = NULL;
   char err[256] = "";
   assert_int_not_equal(server_start(&cfg, &s, err, sizeof err), 0);
   print_message("      --bind 0.0.0.0 without a token: %s\n", err);
   assert_non_null(strstr(err, "--token-file"));
-  cfg = base_config(f->dir);
-  start(f, &cfg);
+  char cmd[96];
+  snprintf(cmd, sizeof cmd, "rm -rf %s", refused);
+  if (system(cmd) != 0) print_error("could not remove %s\n", refused);
   char h_local[64];
   snprintf(h_local, sizeof h_local, "Host: localhost:%d", port);
   const char *rebind[] = {"Host: evil.example:8080", NULL};
@@ -267,7 +257,7 @@ static void test_writes_closed_by_default(void **state) {
  * a non-loopback bind, --allowed-hosts names the Host headers served. */
 static void test_auth_reads_and_allowed_hosts(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   cfg.bind = "0.0.0.0"; /* all interfaces, briefly: every request of the test is loopback */
   cfg.token = "t0ken";
   cfg.auth_reads = 1;
@@ -309,7 +299,7 @@ static int valid_utf8(const resp *r) {
  * character: strict JSON clients of GET /v1/runs broke). */
 static void test_utf8(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   start(f, &cfg);
   char *bad = named_scenario("caf\xc3\xa9-\xff\xfe");
   size_t off = (size_t)(strstr(bad, "\xff") - bad);
@@ -370,7 +360,7 @@ static void test_utf8(void **state) {
  * JSON values than --max-json-values is refused before a tree is built. */
 static void test_body_limits(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   cfg.max_json_values = 10000;
   start(f, &cfg);
   size_t n = (size_t)1536 * 1024; /* 1.5 MiB: over --max-sync-body, under --max-body */
@@ -428,7 +418,7 @@ static size_t raw_exchange(const char *req, size_t len, char *out, size_t cap) {
  * write_refusal). */
 static void test_protocol_errors_problem_json(void **state) {
   fixture *f = *state;
-  server_config cfg = base_config(f->dir);
+  server_config cfg = base_config();
   start(f, &cfg);
   size_t cap = 65536;
   char *req = malloc(cap), *out = malloc(cap);

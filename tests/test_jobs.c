@@ -23,82 +23,43 @@
 #include "server/store.h"
 #include "tests/http_client.h"
 
-/* A balloon on one tether of ELEMENTS elements; INITIAL is "as_given" or
- * "static_equilibrium" (a 500-element statics takes minutes of CPU). */
-static const char tether_fmt[] =
-    "{\"name\":\"t%d\",\"points\":["
-    "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"
-    "{\"name\":\"balloon\",\"kind\":\"free\",\"position_m\":[10,0,99],\"mass_kg\":20,"
-    "\"body\":{\"diameter_m\":3,\"drag\":\"sphere_reynolds\",\"net_buoyancy_N\":800}}],"
-    "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"
-    "\"elements\":%d,\"material\":{\"diameter_m\":0.0185,\"youngs_modulus_Pa\":3.74e10,"
-    "\"density_kg_m3\":840,\"cd_normal\":1.2,\"damping_ratio\":0.017}}],"
-    "\"environment\":{\"wind\":{\"profile\":\"power\",\"speed_m_s\":5,\"reference_height_m\":100,"
-    "\"exponent\":0.19,\"direction_deg\":0}},"
-    "\"simulation\":{\"duration_s\":%g,\"dt_s\":0.001,\"output_dt_s\":%g,\"integrator\":\"rk4\","
-    "\"initial\":\"%s\"}}";
-
+/* A balloon on one tether of elements elements (tests/http_client.h); initial is
+ * "as_given" or "static_equilibrium" (a 500-element statics takes minutes of CPU). */
 static char *tether(int elements, double duration_s, double output_dt_s, const char *initial) {
-  char *s = malloc(sizeof tether_fmt + 512);
-  snprintf(s, sizeof tether_fmt + 512, tether_fmt, elements, elements, duration_s, output_dt_s,
-           initial);
-  return s;
+  char name[16], extra[64];
+  snprintf(name, sizeof name, "t%d", elements);
+  snprintf(extra, sizeof extra, ",\"initial\":\"%s\"", initial);
+  return test_tether(name, elements, duration_s, output_dt_s, extra);
 }
 
-typedef struct fixture {
-  server *srv;
-  server_config cfg;
-  char dir[128];
-} fixture;
+typedef test_server fixture; /* tests/http_client.h */
 
 static server_config base_config(void) {
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.workers = 1;
+  server_config cfg = test_server_config();
   cfg.queue_max = 4;
-  cfg.heartbeat_s = 0.3;
   cfg.progress_interval_s = 0.01;
-  cfg.http_threads = 2;
   return cfg;
 }
 
 static void restart(fixture *f) {
-  f->cfg.data_dir = f->dir;
-  char err[256] = "";
-  int rc = server_start(&f->cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
+  test_server_restart(f);
 }
 
+/* A server on dir (an existing directory), or on a new one when dir is NULL. */
 static fixture *start_in(const char *dir, const server_config *cfg) {
-  fixture *f = calloc(1, sizeof *f);
-  f->cfg = *cfg;
-  if (dir) {
-    snprintf(f->dir, sizeof f->dir, "%s", dir);
-  } else {
-    snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-jobs-XXXXXX");
-    assert_non_null(mkdtemp(f->dir));
-  }
-  restart(f);
-  return f;
+  return dir ? test_server_start_in(dir, cfg) : test_server_start("jobs", cfg);
 }
 
 static double stop_timed(fixture *f) {
   double t0 = now_s();
-  server_stop(f->srv);
-  f->srv = NULL;
+  test_server_halt(f);
   return now_s() - t0;
 }
 
+/* Stops f; its directory is removed when remove_dir (whoever made it). */
 static void finish(fixture *f, int remove_dir) {
-  if (f->srv) server_stop(f->srv);
-  if (remove_dir) {
-    char cmd[160];
-    snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-    if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
-  }
-  free(f);
+  f->keep_dir = !remove_dir;
+  test_server_stop(f);
 }
 
 static cJSON *get_run(const char *id) {
@@ -117,19 +78,26 @@ static resp cancel(const char *id) {
   return http("DELETE", path, NULL, 0, NULL, 10);
 }
 
+/* A server with one run of a 500-element tether in its initial statics (minutes of CPU),
+ * running when this returns; id gets the run's id. */
+static fixture *start_statics_run(char id[64]) {
+  server_config cfg = base_config();
+  fixture *f = start_in(NULL, &cfg);
+  char *sc = tether(500, 10, 0.1, "static_equilibrium");
+  submit(sc, id);
+  free(sc);
+  assert_true(wait_status(id, "running", 60) >= 0); /* a ceiling for sanitizer builds */
+  return f;
+}
+
 /* ---- item 4: cancel and SIGTERM during the initial statics ---------------------------- */
 
 /* DELETE during the initial statics of a 500-element tether (minutes of CPU): 202, and the
  * run is cancelled within a second or two (the statics poll the run's cancel flag). */
 static void test_cancel_during_initial_statics(void **state) {
   (void)state;
-  server_config cfg = base_config();
-  fixture *f = start_in(NULL, &cfg);
-  char *sc = tether(500, 10, 0.1, "static_equilibrium");
   char id[64];
-  submit(sc, id);
-  free(sc);
-  assert_true(wait_status(id, "running", 10) >= 0);
+  fixture *f = start_statics_run(id);
   usleep(500000); /* well inside the statics */
   cJSON *o = get_run(id);
   assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(o, "progress"), "fraction")->valuedouble ==
@@ -148,13 +116,8 @@ static void test_cancel_during_initial_statics(void **state) {
  * run back to the queue; the next start runs it again. */
 static void test_stop_during_initial_statics(void **state) {
   (void)state;
-  server_config cfg = base_config();
-  fixture *f = start_in(NULL, &cfg);
-  char *sc = tether(500, 10, 0.1, "static_equilibrium");
   char id[64];
-  submit(sc, id);
-  free(sc);
-  assert_true(wait_status(id, "running", 10) >= 0);
+  fixture *f = start_statics_run(id);
   usleep(500000);
   double dt = stop_timed(f);
   print_message("      server_stop during the initial statics: %.2f s\n", dt);
@@ -172,13 +135,8 @@ static void test_stop_during_initial_statics(void **state) {
  * run again. */
 static void test_cancel_then_stop_not_resurrected(void **state) {
   (void)state;
-  server_config cfg = base_config();
-  fixture *f = start_in(NULL, &cfg);
-  char *sc = tether(500, 10, 0.1, "static_equilibrium");
   char id[64];
-  submit(sc, id);
-  free(sc);
-  assert_true(wait_status(id, "running", 10) >= 0);
+  fixture *f = start_statics_run(id);
   usleep(300000);
   resp r = cancel(id);
   assert_int_equal(r.code, 202);

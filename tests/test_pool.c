@@ -85,24 +85,38 @@ static void wait_finished(log_task *k, double timeout_s) {
   assert_true(atomic_load(&k->finished));
 }
 
+/* The one run thread of a pool held by a blocker task: the tasks queued after it wait
+ * until atomic_store(&h->gate, 1). order/n/mu log the order in which tasks start. */
+typedef struct held {
+  int order[16], n;
+  pthread_mutex_t mu;
+  atomic_int gate;
+  log_task blocker;
+} held;
+
+static void hold_run_thread(task_pool *p, held *h) {
+  h->n = 0;
+  pthread_mutex_init(&h->mu, NULL);
+  atomic_init(&h->gate, 0);
+  init_task(&h->blocker, 0, POOL_LANE_RUN, POOL_PRIO_NORMAL, h->order, &h->n, &h->mu, &h->gate);
+  assert_int_equal(pool_submit(p, &h->blocker.task, 0), POOL_OK);
+  while (count_of(&h->mu, &h->n) == 0)
+    usleep(1000);
+}
+
 /* With the one run thread held by a blocker: batch, normal, interactive, normal, batch
  * queued in that order run interactive, normal, normal, batch, batch. */
 static void test_priority_then_fifo(void **state) {
   (void)state;
   task_pool *p;
   make_pool(&p, 1, 8);
-  int order[16], n = 0;
-  pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
-  atomic_int gate = 0;
-  log_task blocker, k[5];
-  init_task(&blocker, 0, POOL_LANE_RUN, POOL_PRIO_NORMAL, order, &n, &mu, &gate);
-  assert_int_equal(pool_submit(p, &blocker.task, 0), POOL_OK);
-  while (count_of(&mu, &n) == 0)
-    usleep(1000);
+  held h;
+  hold_run_thread(p, &h);
+  log_task k[5];
   const int prio[5] = {POOL_PRIO_BATCH, POOL_PRIO_NORMAL, POOL_PRIO_INTERACTIVE, POOL_PRIO_NORMAL,
                        POOL_PRIO_BATCH};
   for (int i = 0; i < 5; i++) {
-    init_task(&k[i], i + 1, POOL_LANE_RUN, prio[i], order, &n, &mu, NULL);
+    init_task(&k[i], i + 1, POOL_LANE_RUN, prio[i], h.order, &h.n, &h.mu, NULL);
     assert_int_equal(pool_submit(p, &k[i].task, 0), POOL_OK);
   }
   pool_lane_stats ls;
@@ -110,13 +124,13 @@ static void test_priority_then_fifo(void **state) {
   assert_int_equal(ls.running, 1);
   assert_int_equal(ls.queued, 5);
   assert_int_equal(ls.queued_prio[POOL_PRIO_BATCH], 2);
-  atomic_store(&gate, 1);
+  atomic_store(&h.gate, 1);
   for (int i = 0; i < 5; i++)
     wait_finished(&k[i], 5);
   const int want[6] = {0, 3, 2, 4, 1, 5};
-  assert_int_equal(n, 6);
+  assert_int_equal(h.n, 6);
   for (int i = 0; i < 6; i++)
-    assert_int_equal(order[i], want[i]);
+    assert_int_equal(h.order[i], want[i]);
   /* one thread ran them all: its local slot saw every task */
   assert_int_equal(k[4].local_value, 6);
   pool_free(p);
@@ -127,17 +141,12 @@ static void test_bound_per_priority(void **state) {
   (void)state;
   task_pool *p;
   make_pool(&p, 1, 2);
-  int order[16], n = 0;
-  pthread_mutex_t mu = PTHREAD_MUTEX_INITIALIZER;
-  atomic_int gate = 0;
-  log_task blocker, k[6];
-  init_task(&blocker, 0, POOL_LANE_RUN, POOL_PRIO_NORMAL, order, &n, &mu, &gate);
-  assert_int_equal(pool_submit(p, &blocker.task, 0), POOL_OK);
-  while (count_of(&mu, &n) == 0)
-    usleep(1000);
+  held h;
+  hold_run_thread(p, &h);
+  log_task k[6];
   for (int i = 0; i < 6; i++)
-    init_task(&k[i], i + 1, POOL_LANE_RUN, i < 3 ? POOL_PRIO_NORMAL : POOL_PRIO_BATCH, order, &n,
-              &mu, NULL);
+    init_task(&k[i], i + 1, POOL_LANE_RUN, i < 3 ? POOL_PRIO_NORMAL : POOL_PRIO_BATCH, h.order,
+              &h.n, &h.mu, NULL);
   assert_int_equal(pool_submit(p, &k[0].task, 0), POOL_OK);
   assert_int_equal(pool_submit(p, &k[1].task, 0), POOL_OK);
   assert_true(pool_full(p, POOL_LANE_RUN, POOL_PRIO_NORMAL));
@@ -148,7 +157,7 @@ static void test_bound_per_priority(void **state) {
   assert_int_equal(pool_submit(p, &k[5].task, 0), POOL_FULL);
   assert_int_equal(pool_submit(p, &k[5].task, 1), POOL_OK); /* unbounded */
   assert_int_equal(pool_submit(p, &k[2].task, 1), POOL_OK);
-  atomic_store(&gate, 1);
+  atomic_store(&h.gate, 1);
   for (int i = 0; i < 6; i++)
     wait_finished(&k[i], 5);
   pool_free(p);

@@ -150,30 +150,15 @@ static double metric(const char *prefix) {
 
 /* ---- server fixtures --------------------------------------------------------------- */
 
-typedef struct fixture {
-  server *srv;
-  char dir[64];
-} fixture;
+typedef test_server fixture; /* tests/http_client.h */
 
 static int setup_n(void **state, int workers) {
-  fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-rhttp-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = f->dir;
+  server_config cfg = test_server_config();
   cfg.workers = workers;
   cfg.queue_max = 8;
-  cfg.heartbeat_s = 0.3;
   cfg.progress_interval_s = 0.01;
-  cfg.http_threads = 2;
   cfg.render_threads = 2;
-  char err[256] = "";
-  int rc = server_start(&cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
-  *state = f;
+  *state = test_server_start("rhttp", &cfg);
   return 0;
 }
 
@@ -186,21 +171,17 @@ static int setup_one_worker(void **state) {
 }
 
 static int teardown(void **state) {
-  fixture *f = *state;
-  server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
-  free(f);
+  test_server_stop(*state);
   return 0;
 }
 
-/* Submits a short run and waits for it to succeed. */
+/* Submits a short run and waits for it to succeed (the 120 s is a ceiling for a
+ * sanitizer build on a loaded machine, not a wait). */
 static void finished_run(char id[64]) {
   char *sc = scenario("short", 2.0, 0.05);
   submit(sc, id);
   free(sc);
-  assert_true(wait_status(id, "succeeded", 20) >= 0);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
 }
 
 /* ---- tests ------------------------------------------------------------------------ */
@@ -355,7 +336,7 @@ static void test_running_and_queued_runs(void **state) {
   submit(sc, id);
   submit(sc, queued); /* one worker: this one waits */
   free(sc);
-  assert_true(wait_status(id, "running", 5) >= 0);
+  assert_true(wait_status(id, "running", 60) >= 0);
   /* queued: no state to draw */
   snprintf(path, sizeof path, "/v1/runs/%s/render/system.png", queued);
   resp r = get(path);
@@ -412,7 +393,7 @@ static void test_running_and_queued_runs(void **state) {
   snprintf(p2, sizeof p2, "/v1/runs/%s", id);
   r = http("DELETE", p2, NULL, 0, NULL, 5);
   resp_free(&r);
-  assert_true(wait_status(id, "cancelled", 5) >= 0);
+  assert_true(wait_status(id, "cancelled", 60) >= 0);
   /* a cancelled run still renders its last sample */
   r = get(path);
   assert_png(&r, 300, 200);

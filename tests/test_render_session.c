@@ -42,26 +42,19 @@ const char *__lsan_default_suppressions(void) {
 }
 
 typedef struct fixture {
-  server *srv;
-  char dir[64];
+  test_server *t; /* tests/http_client.h */
+  char *dir;      /* its data directory */
   render_ctx *ctx;
 } fixture;
 
 static int setup(void **state) {
   fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-rsess-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = f->dir;
+  server_config cfg = test_server_config();
   cfg.workers = 2;
-  cfg.http_threads = 2;
   cfg.render_threads = 1;
+  f->t = test_server_start("rsess", &cfg);
+  f->dir = f->t->dir;
   char err[256] = "";
-  int rc = server_start(&cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
   f->ctx = render_ctx_create(1280, 720, err, sizeof err);
   if (!f->ctx) print_error("render_ctx_create: %s\n", err);
   assert_non_null(f->ctx);
@@ -72,10 +65,7 @@ static int setup(void **state) {
 static int teardown(void **state) {
   fixture *f = *state;
   render_ctx_free(f->ctx);
-  server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
+  test_server_stop(f->t);
   free(f);
   return 0;
 }

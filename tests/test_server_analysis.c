@@ -20,40 +20,20 @@
 #include "server/serve.h"
 #include "tests/http_client.h"
 
-/* A balloon on one tether of ELEMENTS elements, started from the static equilibrium; the
- * statics of 500 elements takes minutes of CPU (docs/operations.md). */
-static const char tether_fmt[] =
-    "{\"name\":\"t%d\",\"points\":["
-    "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"
-    "{\"name\":\"balloon\",\"kind\":\"free\",\"position_m\":[10,0,99],\"mass_kg\":20,"
-    "\"body\":{\"diameter_m\":3,\"drag\":\"sphere_reynolds\",\"net_buoyancy_N\":800}}],"
-    "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"
-    "\"elements\":%d,\"material\":{\"diameter_m\":0.0185,\"youngs_modulus_Pa\":3.74e10,"
-    "\"density_kg_m3\":840,\"cd_normal\":1.2,\"damping_ratio\":0.017}}],"
-    "\"environment\":{\"wind\":{\"profile\":\"power\",\"speed_m_s\":5,\"reference_height_m\":100,"
-    "\"exponent\":0.19,\"direction_deg\":0}},"
-    "\"simulation\":{\"duration_s\":%g,\"dt_s\":0.001,\"output_dt_s\":0.1,\"integrator\":\"rk4\""
-    "%s}}";
-
+/* A balloon on one tether of elements elements (tests/http_client.h), started from the
+ * static equilibrium; the statics of 500 elements takes minutes of CPU
+ * (docs/operations.md). */
 static char *tether(int elements, double duration_s, const char *extra) {
-  char *s = malloc(sizeof tether_fmt + 512);
-  snprintf(s, sizeof tether_fmt + 512, tether_fmt, elements, elements, duration_s, extra);
-  return s;
+  char name[16];
+  snprintf(name, sizeof name, "t%d", elements);
+  return test_tether(name, elements, duration_s, 0.1, extra);
 }
 
-typedef struct fixture {
-  server *srv;
-  char dir[64];
-} fixture;
+typedef test_server fixture; /* tests/http_client.h */
 
-static server_config base_config(const char *dir) {
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = dir;
-  cfg.workers = 1;
+static server_config base_config(void) {
+  server_config cfg = test_server_config();
   cfg.queue_max = 4;
-  cfg.heartbeat_s = 0.3;
-  cfg.http_threads = 2;
   cfg.analysis_threads = 2;
   cfg.analysis_queue = 8;
   cfg.analysis_timeout_s = 2.0;
@@ -61,24 +41,11 @@ static server_config base_config(const char *dir) {
 }
 
 static fixture *start_with(server_config *cfg) {
-  fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-ana-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  cfg->data_dir = f->dir;
-  char err[256] = "";
-  int rc = server_start(cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
-  return f;
+  return test_server_start("ana", cfg);
 }
 
 static void stop(fixture *f) {
-  if (f->srv) server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
-  free(f);
+  test_server_stop(f);
 }
 
 typedef struct call {
@@ -117,7 +84,7 @@ static int cmp_double(const void *a, const void *b) {
  * on the HTTP threads: /healthz went unanswered for minutes. */
 static void test_health_answers_during_analysis_flood(void **state) {
   (void)state;
-  server_config cfg = base_config("");
+  server_config cfg = base_config();
   fixture *f = start_with(&cfg);
   enum { N = 8 };
   call calls[N];
@@ -174,7 +141,7 @@ static void test_health_answers_during_analysis_flood(void **state) {
  * refused at once with 503 analysis-busy and a Retry-After. */
 static void test_full_analysis_lane_503(void **state) {
   (void)state;
-  server_config cfg = base_config("");
+  server_config cfg = base_config();
   cfg.analysis_threads = 1;
   cfg.analysis_queue = 1;
   cfg.analysis_timeout_s = 1.5;
@@ -210,7 +177,7 @@ static void test_full_analysis_lane_503(void **state) {
  * answers within seconds. */
 static void test_client_disconnect_stops_analysis(void **state) {
   (void)state;
-  server_config cfg = base_config("");
+  server_config cfg = base_config();
   cfg.http_threads = 1;
   cfg.analysis_threads = 1;
   cfg.analysis_timeout_s = 60;
@@ -236,7 +203,7 @@ static void test_client_disconnect_stops_analysis(void **state) {
 /* server_stop during an analysis: it stops at once, and the client gets 503 shutting-down. */
 static void test_shutdown_stops_analysis(void **state) {
   (void)state;
-  server_config cfg = base_config("");
+  server_config cfg = base_config();
   cfg.analysis_timeout_s = 60;
   fixture *f = start_with(&cfg);
   call c = {.path = "/v1/statics", .body = tether(500, 1, ""), .timeout_s = 30};
@@ -268,7 +235,7 @@ static void test_shutdown_stops_analysis(void **state) {
  * 400 naming the field, on the analyses, /v1/validate and /v1/runs alike. */
 static void test_statics_iterations_bounded(void **state) {
   (void)state;
-  server_config cfg = base_config("");
+  server_config cfg = base_config();
   cfg.max_statics_iterations = 100000;
   fixture *f = start_with(&cfg);
   char *big = tether(5, 1, ",\"statics_max_iterations\":100000000");
