@@ -154,6 +154,14 @@ unsigned long long api_batch_seed(unsigned long long base_seed, int r) {
 
 /* ---- parsing helpers ---- */
 
+/* src cut to n - 1 bytes into dst (snprintf "%s" here trips gcc's -Wrestrict under
+ * -fsanitize=address: it cannot tell two members of one struct apart). */
+static void copy_name(char *dst, size_t n, const char *src) {
+  size_t k = strnlen(src, n - 1);
+  memcpy(dst, src, k);
+  dst[k] = 0;
+}
+
 typedef struct pctx {
   api_errors *e;
   api_batch *b;
@@ -344,7 +352,7 @@ static int parse_axis(pctx *c, const cJSON *ax, int i, double limit) {
     api_errors_add(c->e, ptr, "must be a JSON pointer starting with '/', e.g. /seed");
   }
   if (get_str(c, ax, at, "name", a->name, sizeof a->name) == 0)
-    snprintf(a->name, sizeof a->name, "%s", a->pointer);
+    copy_name(a->name, sizeof a->name, a->pointer);
   const cJSON *vals = cJSON_GetObjectItemCaseSensitive(ax, "values");
   const cJSON *from = cJSON_GetObjectItemCaseSensitive(ax, "from");
   if (!!vals == !!from) {
@@ -525,7 +533,7 @@ static int parse_param(pctx *c, const cJSON *o, int i) {
     return -1;
   }
   if (get_str(c, o, at, "name", p->name, sizeof p->name) == 0)
-    snprintf(p->name, sizeof p->name, "%s", p->pointer);
+    copy_name(p->name, sizeof p->name, p->pointer);
   int hl = get_num(c, o, at, "min", -DBL_MAX, DBL_MAX, "(unit of the pointer)", &p->min);
   int hh = get_num(c, o, at, "max", -DBL_MAX, DBL_MAX, "(unit of the pointer)", &p->max);
   if (hl != 1 || hh != 1) {

@@ -366,10 +366,17 @@ static void test_running_and_queued_runs(void **state) {
   t_first = strtod(tt, NULL);
   assert_true(t_first >= 0 && t_first < 50000.0);
   resp_free(&r);
-  usleep(300000);
-  r = get(path);
-  assert_png(&r, 300, 200);
-  assert_int_equal(resp_header(&r, "X-Render-T-S", tt, sizeof tt), 0);
+  /* until the run has written a later row (not a fixed wait: a loaded machine simulates
+   * slower; 20 s is a ceiling) */
+  double t0 = now_s();
+  do {
+    usleep(100000);
+    r = get(path);
+    assert_png(&r, 300, 200);
+    assert_int_equal(resp_header(&r, "X-Render-T-S", tt, sizeof tt), 0);
+    if (strtod(tt, NULL) > t_first) break;
+    resp_free(&r);
+  } while (now_s() - t0 < 20);
   print_message("      running run drawn at t = %g s, then %s s\n", t_first, tt);
   assert_true(strtod(tt, NULL) > t_first);
   resp_free(&r);
@@ -441,7 +448,10 @@ static void test_concurrent_renders_do_not_block(void **state) {
     resp_free(&ps[i].r);
   }
   print_message("      slowest status GET during %d renders: %.1f ms\n", N, 1e3 * worst);
-  assert_true(worst < 0.1);
+  /* a starvation check, not a latency figure: a status GET queued behind renders on an
+   * HTTP thread would wait for them (a cold render is 0.3-0.7 s, 8 of them on 2 threads);
+   * 0.5 s leaves room for a loaded machine (load 10-12 gave 120 ms once) */
+  assert_true(worst < 0.5);
 }
 
 /* The route in openapi.json: every parameter the server accepts is documented. */
