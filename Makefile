@@ -35,8 +35,9 @@ ifneq ($(SANITIZER),)
 endif
 ifneq ($(findstring thread,$(SANITIZER)),)
   # gcc instruments the ifunc resolvers of target_clones, which run before the TSan runtime
-  # is up (a segfault at load): the TSan build takes the scalar element loop
-  CFLAGS_BASE += -DSIM_NO_AVX2
+  # is up (a segfault at load): the TSan build takes the scalar element loop, and any
+  # target_clones attribute becomes a harmless one
+  CFLAGS_BASE += -DSIM_NO_AVX2 '-Dtarget_clones(...)=unused'
 endif
 
 # pkg-config is only asked once the dependency check has passed.

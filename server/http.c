@@ -41,6 +41,7 @@
 #include "server/batch_http.h"
 #include "server/limits.h"
 #include "server/log.h"
+#include "server/query.h"
 #include "server/gzip.h"
 #include "server/retention.h"
 #include "server/traj.h"
@@ -654,16 +655,6 @@ static enum MHD_Result reply_file(server *s, struct MHD_Connection *c, req *r, c
   return rc;
 }
 
-static int parse_long(const char *t, long lo, long hi, long *out) {
-  if (!t || !*t) return -1;
-  char *end;
-  errno = 0;
-  long v = strtol(t, &end, 10);
-  if (*end || errno || v < lo || v > hi) return -1;
-  *out = v;
-  return 0;
-}
-
 static int parse_double(const char *t, double *out) {
   if (!t || !*t) return -1;
   char *end;
@@ -896,7 +887,7 @@ static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r) {
   }
   long limit = 50;
   const char *lt = query(c, "limit");
-  if (lt && parse_long(lt, 1, 500, &limit))
+  if (lt && query_long(lt, 1, 500, &limit))
     api_errors_add(&errs, "limit", "must be an integer 1..500");
   long long before = 0;
   const char *pt = query(c, "page_token");
@@ -971,7 +962,7 @@ static enum MHD_Result h_events(server *s, struct MHD_Connection *c, req *r) {
   const char *last = header(c, "Last-Event-ID");
   if (!last) last = query(c, "last_event_id");
   long last_id = 0;
-  if (last && *last && parse_long(last, 0, 0x7fffffffL, &last_id)) {
+  if (last && *last && query_long(last, 0, 0x7fffffffL, &last_id)) {
     api_errors e = {0};
     api_errors_add(&e, "Last-Event-ID", "must be a non-negative integer event id");
     return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "bad-header", "Invalid header", NULL, &e,
@@ -1023,7 +1014,7 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r) {
   api_errors errs = {0};
   const char *list = query(c, "channels"), *ns = query(c, "nseg");
   long nseg = 0;
-  if (ns && parse_long(ns, 16, 1L << 24, &nseg))
+  if (ns && query_long(ns, 16, 1L << 24, &nseg))
     api_errors_add(&errs, "nseg", "must be a power of two from 16 (samples per segment)");
   char buf[2048];
   const char *names[API_SPECTRUM_MAX_CHANNELS];
@@ -1145,7 +1136,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   if (t0 && parse_double(t0, &q.t0_s)) api_errors_add(&errs, "t0", "must be a finite number (s)");
   if (t1 && parse_double(t1, &q.t1_s)) api_errors_add(&errs, "t1", "must be a finite number (s)");
   if (t0 && t1 && q.t1_s < q.t0_s) api_errors_add(&errs, "t1", "must be >= t0");
-  if (stride && parse_long(stride, 1, 1000000000L, &q.stride))
+  if (stride && query_long(stride, 1, 1000000000L, &q.stride))
     api_errors_add(&errs, "stride", "must be an integer >= 1");
   /* reduce=minmax&points=N: peaks kept at any zoom (server/traj.h) */
   const char *reduce = query(c, "reduce"), *points = query(c, "points");
@@ -1154,7 +1145,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   if (points && !reduce) api_errors_add(&errs, "points", "needs reduce=minmax");
   if (reduce) {
     q.points = 1000;
-    if (points && parse_long(points, 2, 100000L, &q.points))
+    if (points && query_long(points, 2, 100000L, &q.points))
       api_errors_add(&errs, "points", "must be an integer from 2 to 100000 (time buckets)");
   }
   q.channels = query(c, "channels");

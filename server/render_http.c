@@ -21,6 +21,7 @@
 #include "api/trajectory.h"
 #include "render/render.h"
 #include "server/log.h"
+#include "server/query.h"
 #include "server/render_run.h"
 #include "sim/consts.h"
 
@@ -48,16 +49,6 @@ static int num(const char *t, double *out) {
   errno = 0;
   double v = strtod(t, &end);
   if (*end || errno == ERANGE || !isfinite(v)) return -1;
-  *out = v;
-  return 0;
-}
-
-static int integer(const char *t, long lo, long hi, long *out) {
-  if (!t || !*t) return -1;
-  char *end;
-  errno = 0;
-  long v = strtol(t, &end, 10);
-  if (*end || errno || v < lo || v > hi) return -1;
   *out = v;
   return 0;
 }
@@ -98,13 +89,13 @@ int rhttp_parse_params(int view, rhttp_lookup get, void *u, rhttp_params *p, api
   int n0 = errs->n;
   long w;
   const char *v = get(u, "width");
-  if (v && integer(v, RHTTP_MIN_PX, RHTTP_MAX_PX, &w))
+  if (v && query_long(v, RHTTP_MIN_PX, RHTTP_MAX_PX, &w))
     api_errors_add(errs, "width", "must be an integer %d..%d (pixels); got '%.40s'", RHTTP_MIN_PX,
                    RHTTP_MAX_PX, v);
   else if (v)
     p->width = (int)w;
   v = get(u, "height");
-  if (v && integer(v, RHTTP_MIN_PX, RHTTP_MAX_PX, &w))
+  if (v && query_long(v, RHTTP_MIN_PX, RHTTP_MAX_PX, &w))
     api_errors_add(errs, "height", "must be an integer %d..%d (pixels); got '%.40s'", RHTTP_MIN_PX,
                    RHTTP_MAX_PX, v);
   else if (v)

@@ -256,6 +256,16 @@ double wait_status(const char *id, const char *want, double timeout_s) {
 
 cJSON *openapi;
 
+int load_openapi(const char *test) {
+  size_t olen = 0;
+  char *otext = support_read_file("api/openapi.json", &olen);
+  openapi = otext ? cJSON_ParseWithLengthOpts(otext, olen, NULL, 0) : NULL;
+  free(otext);
+  if (openapi) return 0;
+  fprintf(stderr, "%s: api/openapi.json missing or not JSON\n", test);
+  return -1;
+}
+
 static const cJSON *resolve(const cJSON *schema) {
   const cJSON *r = cJSON_GetObjectItemCaseSensitive(schema, "$ref");
   if (!cJSON_IsString(r)) return schema;

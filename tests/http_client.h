@@ -68,6 +68,8 @@ char *status_of(const char *id);
 double wait_status(const char *id, const char *want, double timeout_s);
 extern int port;       /* port of the server under test, set by the fixture */
 extern cJSON *openapi; /* api/openapi.json, loaded by the test */
+/* Loads api/openapi.json into openapi; 0, or -1 with a message naming the test. */
+int load_openapi(const char *test);
 int check_schema(const cJSON *schema, const cJSON *v, const char *path);
 void assert_schema(const resp *r, const char *name);
 

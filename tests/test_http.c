@@ -1338,14 +1338,7 @@ static void test_spectrum_and_extremes(void **state) {
 
 int main(void) {
   curl_global_init(CURL_GLOBAL_DEFAULT);
-  size_t olen = 0;
-  char *otext = support_read_file("api/openapi.json", &olen);
-  openapi = otext ? cJSON_ParseWithLengthOpts(otext, olen, NULL, 0) : NULL;
-  free(otext);
-  if (!openapi) {
-    fprintf(stderr, "test_http: api/openapi.json missing or not JSON\n");
-    return 1;
-  }
+  if (load_openapi("test_http")) return 1;
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_health_routes_methods, setup, teardown),
