@@ -286,7 +286,7 @@ static void disk_full_case(double min_free_mb) {
   char *big = tether(5, 1000, 0.1, "as_given");
   char id[64];
   submit(big, id);
-  double dt = wait_status(id, "failed", 30);
+  double dt = wait_status(id, "failed", 120); /* a ceiling (ASan at load 18: over 30 s) */
   assert_true(dt >= 0);
   cJSON *o = get_run(id);
   const cJSON *e = cJSON_GetObjectItem(o, "error");

@@ -74,6 +74,7 @@ static void test_alloc_follows_the_list(void **state) {
       assert_true(sp[i].hi <= sp[j].lo || sp[j].hi <= sp[i].lo);
   }
   support_release(m, d);
+  tm_free(&def);
 }
 
 /* A copy continues exactly as the original: the same state after the same steps. */
@@ -100,6 +101,7 @@ static void test_copy_is_a_full_copy(void **state) {
   assert_true(c->t == d->t);
   sim_data_free(c);
   support_release(m, d);
+  tm_free(&def);
 }
 
 /* sim_line_element_tension from end states, l_u and the material = the derivative's N. */
@@ -126,6 +128,7 @@ static void test_element_tension_matches_derivative(void **state) {
     }
   assert_true(checked > 0);
   support_release(m, d);
+  tm_free(&def);
 }
 
 int main(void) {

@@ -8,14 +8,15 @@
 # working tree (built with make). What items 1 and 3 of issue 14 changed is measured:
 #  1. the JSON contracts (api/fields, the split scenario parser): instructions (callgrind,
 #     load-independent) of `aerotether validate` on every runnable example, and of
-#     `aerotether statics` on the single-tether design/statics examples;
+#     `aerotether statics|design` on the single-tether examples, each net of the start-up
+#     (validate of "{}": the binary's loading, which other changes moved, apart);
 #  2. the service (the route table, the option table, the one pool): wrk on GET /healthz,
 #     GET /v1/runs/{id} and POST /v1/validate (the LAR example), 4 s each, 2 threads and 16
 #     connections, each build's server in turn, REPS rounds (default 3): requests/s.
 # Exit 0; 2 on a usage or build error. Needs valgrind and wrk (Debian packages).
 set -eu
 if [ $# -lt 1 ] || [ $# -gt 2 ]; then
-  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
 old_rev=$1
@@ -41,11 +42,18 @@ make -j"${JOBS:-2}" build/aerotether >"$tmp/new-build.log" 2>&1 || { echo "bench
 OLD_BIN="$old/build/aerotether"
 NEW_BIN="$top/build/aerotether"
 
-echo "== 1. instructions of validate / statics per example (callgrind; new/old)"
+echo "== 1. instructions of validate / statics / design per example, net of the start-up (callgrind; new/old)"
 instr() { # BIN SUBCOMMAND FILE -> instructions
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$1" "$2" "$3" >/dev/null 2>"$tmp/vg.log" || true
   sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$tmp/vg.log"
 }
+# the start-up (dynamic loading, the option tables) is measured apart: validate of an empty
+# file fails right after it; "net" is an example's count minus that
+printf '{}' >"$tmp/empty.json"
+base_old=$(instr "$OLD_BIN" validate "$tmp/empty.json")
+base_new=$(instr "$NEW_BIN" validate "$tmp/empty.json")
+printf '  %-49s %12s -> %12s  x%s\n' "start-up (validate of {})" "$base_old" "$base_new" \
+  "$(python3 -c "print('%.4f' % ($base_new / $base_old))")"
 tot_old=0
 tot_new=0
 for f in api/examples/*.json; do
@@ -60,12 +68,14 @@ for f in api/examples/*.json; do
   a=$(instr "$OLD_BIN" "$sub" "$f")
   b=$(instr "$NEW_BIN" "$sub" "$f")
   [ -n "$a" ] && [ -n "$b" ] || continue
+  a=$((a - base_old))
+  b=$((b - base_new))
   tot_old=$((tot_old + a))
   tot_new=$((tot_new + b))
   printf '  %-40s %-8s %12s -> %12s  x%s\n' "$(basename "$f")" "$sub" "$a" "$b" \
-    "$(python3 -c "print('%.4f' % ($b / $a))")"
+    "$(python3 -c "print('%.4f' % ($b / max(1, $a)))")"
 done
-printf '  %-49s %12s -> %12s  x%s\n' "total" "$tot_old" "$tot_new" \
+printf '  %-49s %12s -> %12s  x%s\n' "total, net of the start-up" "$tot_old" "$tot_new" \
   "$(python3 -c "print('%.4f' % ($tot_new / max(1, $tot_old)))")"
 
 echo "== 2. the service: requests/s (wrk, 4 s, 2 threads, 16 connections; $reps rounds, builds interleaved)"

@@ -431,8 +431,9 @@ def main():
         p.wait("!!document.querySelector('#fig-system img')", "a first rendered view", 30)
         if shots and p.js("document.getElementById('d-status').textContent") == "running":
             p.screenshot(os.path.join(shots, "dashboard-running.png"))
+        # a ceiling, not a wait: 300 s of LAR take over 60 s under ASan on a loaded machine
         p.wait("document.getElementById('d-status').textContent === 'succeeded'",
-               "the run to succeed")
+               "the run to succeed", 300)
         p.wait("document.getElementById('d-imgt').textContent === 'end of run'",
                "the final images to be requested")
         srcs = p.wait(
