@@ -12,8 +12,9 @@ other, each bounded in count and time:
   429-flood      8 clients submitting as fast as they are answered for 8 s (queue 8)
   big-bodies     16 clients each sending three bodies just under 4 MiB of 2 million numbers
 `chaos.py BIN --only PHASE` runs one phase (with its own RSS peak), e.g. to compare binaries.
-During each, a prober GETs /healthz every 50 ms; availability = probes answered 200 within
-100 ms. At the end every accepted run is looked up: lost = 404, stuck = not finished.
+During each, a prober GETs /healthz every 50 ms from a process of its own; availability =
+probes answered 200 within 100 ms. The flood clients run at nice 10 (they share this
+machine's two cores with the server, which a remote attacker would not). At the end every accepted run is looked up: lost = 404, stuck = not finished.
 Prints one line per phase and a summary; exit status 1 when a run is lost or stuck or an
 attack's availability is under 99 %.
 """
@@ -192,6 +193,16 @@ def submit(srv, body, timeout=10.0):
     if code == 202:
         accepted.append(json.loads(data)["id"])
     return code, hdr
+
+
+def attacker():
+    """Lowers the calling thread's CPU priority (nice 10; Linux nices threads one by one):
+    the attack's clients share this machine's cores with the server, which an attacker
+    elsewhere would not; the prober and the server keep theirs."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
+    except (AttributeError, OSError):
+        pass
 
 
 def answer(res):
@@ -379,8 +390,8 @@ def phase_analysis_flood(srv):
         res = []
         threads = []
         for _ in range(8):
-            t = threading.Thread(target=lambda: res.append(
-                answer(request("POST", "/v1/statics", body, port=srv.port, timeout=60))),
+            t = threading.Thread(target=lambda: (attacker(), res.append(
+                answer(request("POST", "/v1/statics", body, port=srv.port, timeout=60)))),
                 daemon=True)
             t.start()
             threads.append(t)
@@ -402,6 +413,7 @@ def phase_429_flood(srv):
         t_end = time.time() + 8.0
 
         def client():
+            attacker()
             for _ in range(1000):  # as fast as it answers, for 8 s
                 if time.time() > t_end:
                     break
@@ -417,6 +429,11 @@ def phase_429_flood(srv):
             t.join(120)
         return "answers %s, Retry-After values %s" % (codes, sorted(x for x in ra if x))
     attack("429-flood", srv, fn)
+    # the runs it got in fill the queue: let them drain (bounded), or the next attack would
+    # meet 429s instead of its own limits
+    t0 = time.time()
+    while time.time() - t0 < 120 and request("GET", "/readyz", port=srv.port)[0] != 200:
+        time.sleep(0.5)
 
 
 def phase_big_bodies(srv):
@@ -427,6 +444,7 @@ def phase_big_bodies(srv):
         lock = threading.Lock()
 
         def client():
+            attacker()
             for _ in range(3):
                 code = request("POST", "/v1/runs", body, port=srv.port, timeout=120)[0]
                 with lock:
