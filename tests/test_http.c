@@ -1029,24 +1029,22 @@ static void test_500_idle_sse_clients(void **state) {
     if (clients < CLIENTS) usleep(50000);
   }
   print_message("      %d SSE clients connected in %.2f s\n", clients, now_s() - t0);
+  /* nothing is asserted while crowd_main runs (a failed assertion would leave it running
+   * on this frame's crowd): the outcomes are checked after the join */
+  int probe_failures = 0;
   for (int i = 0; i < PROBES; i++) {
     resp r = get(path);
-    assert_int_equal(r.code, 200);
-    lat[i] = r.seconds;
+    probe_failures += r.code != 200;
+    lat[i] = r.code == 200 ? r.seconds : 1e9;
     resp_free(&r);
   }
   qsort(lat, PROBES, sizeof lat[0], cmp_double);
   qsort(base, PROBES, sizeof base[0], cmp_double);
   double p99 = lat[PROBES * 99 / 100], base99 = base[PROBES * 99 / 100];
   print_message("      status GET with them open: p50 %.2f ms, p99 %.2f ms (without: p50 %.2f ms, "
-                "p99 %.2f ms)\n",
-                1e3 * lat[PROBES / 2], 1e3 * p99, 1e3 * base[PROBES / 2], 1e3 * base99);
-  assert_int_equal(clients, CLIENTS);
-  /* A starvation check: streams holding the HTTP threads would leave the probes waiting
-   * for their 60 s timeout. Latency itself is not asserted: 500 streams fed 100 progress
-   * events a second share the two HTTP threads with the probes, and on the shared machine
-   * (load 20 on 2 cores) the tail reaches 1.7 s with or without this change. */
-  assert_true(p99 < fmax(5.0, 20.0 * base99));
+                "p99 %.2f ms), %d not answered 200\n",
+                1e3 * lat[PROBES / 2], 1e3 * p99, 1e3 * base[PROBES / 2], 1e3 * base99,
+                probe_failures);
   snprintf(path, sizeof path, "/v1/runs/%s:cancel", id);
   resp c = post(path, NULL);
   resp_free(&c);
@@ -1057,13 +1055,21 @@ static void test_500_idle_sse_clients(void **state) {
                 atomic_load(&crowd.finished), CLIENTS, now_s() - t0);
   atomic_store(&crowd.stop, 1);
   pthread_join(th, NULL);
-  assert_int_equal(atomic_load(&crowd.finished), CLIENTS);
+  int finished = atomic_load(&crowd.finished);
   for (int i = 0; i < CLIENTS; i++) {
     curl_multi_remove_handle(crowd.multi, easy[i]);
     curl_easy_cleanup(easy[i]);
   }
   curl_multi_cleanup(crowd.multi);
   free(sc);
+  assert_int_equal(clients, CLIENTS);
+  assert_int_equal(probe_failures, 0);
+  /* A starvation check: streams holding the HTTP threads would leave the probes waiting
+   * for their 60 s timeout. Latency itself is not asserted: 500 streams fed 100 progress
+   * events a second share the two HTTP threads with the probes, and on the shared machine
+   * (load 20 on 2 cores) the tail reaches 1.7 s with or without this change. */
+  assert_true(p99 < fmax(5.0, 20.0 * base99));
+  assert_int_equal(finished, CLIENTS);
 }
 
 /* GET /v1/runs/{id}/scenario gives back the submitted bytes; /static/ serves the
