@@ -48,7 +48,7 @@ static void build(report_job *j) {
   int nv = 0;
   for (int i = 0; i < REPORT_VIEWS; i++) {
     rhttp_job *v = j->views[i];
-    if (!v || v->status != 200 || !v->png) continue;
+    if (!v || v->out.status != 200 || !v->png) continue;
     views[nv].png = v->png;
     views[nv].len = v->len;
     snprintf(views[nv].title, sizeof views[nv].title, "%s view at t = %.6g s", vnames[i],
@@ -83,7 +83,7 @@ static void build(report_job *j) {
     if (!bad && stat(j->csv_path, &sb) == 0) bad |= zipw_add_file(z, "trajectory.csv", j->csv_path);
     for (int i = 0; i < REPORT_VIEWS && !bad; i++) {
       rhttp_job *v = j->views[i];
-      if (!v || v->status != 200 || !v->png) continue;
+      if (!v || v->out.status != 200 || !v->png) continue;
       char fn[32];
       snprintf(fn, sizeof fn, "%s.png", vnames[i]);
       bad |= zipw_add_mem(z, fn, v->png, v->len);
@@ -141,8 +141,8 @@ report_job *report_job_start(rhttp_pool *rp, const report_run_info *info, int bu
       rhttp_parse_params(i, size_arg, NULL, &p, &errs);
       j->views[i] = rhttp_job_new(r->id, j->scenario, run_state_terminal(r->state), &p);
       if (!j->views[i]) continue;
-      j->views[i]->done = view_done;
-      j->views[i]->done_arg = j;
+      j->views[i]->out.done = view_done;
+      j->views[i]->out.done_arg = j;
       if (rhttp_prepare(rp, j->views[i], NULL) == RHTTP_RENDER) {
         j->submit[i] = 1;
         n_submit++;
