@@ -989,6 +989,9 @@ jobs *jobs_create(const jobs_config *cfg, task_pool *p, store *st, sse_hub *hub,
     snprintf(j->owner, sizeof j->owner, "%s/%ld-%lx", j->replica, (long)getpid(),
              (unsigned long)ts.tv_nsec ^ (unsigned long)ts.tv_sec);
   }
+  /* shared store: a progress event is two statements (lease renewal + event) on the one
+   * database every replica writes to; at most two per second per run (bench-pg measures) */
+  if (j->shared && j->cfg.progress_min_interval_s < 0.5) j->cfg.progress_min_interval_s = 0.5;
   if (j->shared)
     clear_local_trajectories(j); /* a cache of the database's: attempts may have moved */
   else

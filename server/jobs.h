@@ -46,7 +46,8 @@
  * does not answer marks the jobs "database down" (not ready, submissions 503, workers
  * claim nothing; running runs go on and their final transition is kept and retried) until
  * a ping answers. There is no start-up recovery: runs of a dead replica come back through
- * their expired leases.
+ * their expired leases. Progress events are at least 0.5 s apart (each is a lease renewal
+ * and an event row in the shared database).
  *
  * Threads: jobs_submit/jobs_cancel from HTTP threads; the jobs mutex serialises the
  * queue-full check with the store insert and guards the fault message and the kept

@@ -180,6 +180,25 @@ static void bench_claims(void) {
   printf("   one connection: %d claims + final transitions in %.2f s: %.0f us per run "
          "(%.0f runs/s)\n",
          n, dt, 1e6 * dt / n, n / dt);
+  /* what a running run costs the database: a progress write (lease renewal + event) */
+  store_run x;
+  memset(&x, 0, sizeof x);
+  snprintf(x.id, sizeof x.id, "%032x", N + 1);
+  x.state = RUN_QUEUED;
+  x.scenario = (char *)(uintptr_t) "{}";
+  store_insert(st, &x, "queued", "{}");
+  store_claim(st, "bench", "bench/1", 1, 30, &r);
+  long long tok = r.lease_token;
+  store_run_clear(&r);
+  enum { W = 2000 };
+  t0 = now_s();
+  for (int i = 0; i < W; i++) {
+    store_renew(st, x.id, tok, 2, 30, i / (double)W, i, NULL);
+    store_append_event_fenced(st, x.id, "progress", "{\"fraction\":0.5,\"t_s\":1}", tok, NULL);
+  }
+  dt = now_s() - t0;
+  printf("   one connection: %d progress writes (renewal + event) in %.2f s: %.0f us each\n", W,
+         dt, 1e6 * dt / W);
   store_close(st);
 
   reset_db();
@@ -388,14 +407,14 @@ static double grid(int replicas, const char *body) {
 }
 
 static void bench_grid(void) {
-  char *body = scenario(8.0);
+  char *body = scenario(40.0);
   double one[2], two[2];
   for (int k = 0; k < 2; k++) { /* interleaved */
     one[k] = grid(1, body);
     two[k] = grid(2, body);
   }
   double o = one[0] < one[1] ? one[0] : one[1], t = two[0] < two[1] ? two[0] : two[1];
-  printf("\n4. 60-run grid (8 s simulated each), 2 workers per replica, best of 2 interleaved\n");
+  printf("\n4. 60-run grid (40 s simulated each), 2 workers per replica, best of 2 interleaved\n");
   printf("   1 replica: %.2f s (%.2f, %.2f); 2 replicas: %.2f s (%.2f, %.2f); speed-up %.2f on "
          "%ld cores; load %s\n",
          o, one[0], one[1], t, two[0], two[1], o / t, sysconf(_SC_NPROCESSORS_ONLN),
