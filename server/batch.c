@@ -41,6 +41,8 @@ struct batch_mgr {
   void (*listener)(void *);
   void *listener_user;
   double last_notify; /* feeder only */
+  int shared;         /* a shared store: batches are leased to one replica's feeder */
+  double last_share;  /* feeder only */
 };
 
 void batch_run_id(const char *batch_id, int idx, char out[STORE_ID_LEN]) {
@@ -249,7 +251,67 @@ static int step(batch_mgr *m, active *a, int *budget, int *done) {
   return changed;
 }
 
+/* Shared store: every second, renew the feeder leases of this replica's batches (a batch
+ * another replica took over is dropped here; a cancel asked through another replica is
+ * carried out here), then adopt the running batches nobody feeds (their replica died or
+ * stopped: their lease ran out). Called by the feeder thread only. */
+static void share_batches(batch_mgr *m) {
+  double now = jobs_now();
+  if (now - m->last_share < 1.0) return;
+  m->last_share = now;
+  const char *owner = jobs_lease_owner(m->jobs);
+  double lease = jobs_lease_s(m->jobs);
+  pthread_mutex_lock(&m->mu);
+  for (active **pp = &m->list; *pp;) {
+    active *a = *pp;
+    run_state st = RUN_RUNNING;
+    int rc = store_batch_lease(m->st, a->id, owner, now, lease, &st);
+    if (rc == STORE_CONFLICT || rc == STORE_NOTFOUND) {
+      SRV_LOG(WARN, "batch %s: fed by another replica now; dropped here", a->id);
+      *pp = a->nextp;
+      active_free(a);
+      continue;
+    }
+    if (rc == STORE_OK && st == RUN_CANCELLED && !a->cancelled) {
+      a->cancelled = 1; /* cancelled through another replica */
+      for (int k = 0; k < a->next; k++) {
+        if (!a->submitted[k] || a->res[k].state >= API_BATCH_SUCCEEDED) continue;
+        run_state rs;
+        jobs_cancel(m->jobs, a->res[k].run_id, &rs);
+      }
+    }
+    pp = &a->nextp;
+  }
+  pthread_mutex_unlock(&m->mu);
+  char(*ids)[STORE_ID_LEN] = malloc(MAX_ACTIVE * sizeof *ids);
+  int n = 0;
+  if (ids && store_batch_ids_in_state(m->st, RUN_RUNNING, ids, MAX_ACTIVE, &n) == STORE_OK) {
+    for (int i = 0; i < n; i++) {
+      pthread_mutex_lock(&m->mu);
+      active *a = m->list;
+      while (a && strcmp(a->id, ids[i]) != 0)
+        a = a->nextp;
+      pthread_mutex_unlock(&m->mu);
+      run_state st = RUN_FAILED;
+      if (a || store_batch_lease(m->st, ids[i], owner, now, lease, &st) != STORE_OK ||
+          st != RUN_RUNNING)
+        continue;
+      a = load_active(m, ids[i]);
+      if (!a) continue;
+      SRV_LOG(WARN, "batch %s: adopted (its feeder's lease ran out)", ids[i]);
+      pthread_mutex_lock(&m->mu);
+      active **pp = &m->list;
+      while (*pp)
+        pp = &(*pp)->nextp;
+      *pp = a;
+      pthread_mutex_unlock(&m->mu);
+    }
+  }
+  free(ids);
+}
+
 static void tick(batch_mgr *m) {
+  if (m->shared) share_batches(m);
   int changed = 0;
   pthread_mutex_lock(&m->mu);
   int budget = m->cfg.inflight - total_inflight(m);
@@ -326,9 +388,12 @@ batch_mgr *batch_mgr_create(const batch_mgr_config *cfg, store *st, jobs *j, cha
   m->jobs = j;
   pthread_mutex_init(&m->mu, NULL);
   pthread_cond_init(&m->cv, NULL);
+  m->shared = store_shared(st);
   char(*ids)[STORE_ID_LEN] = malloc(MAX_ACTIVE * sizeof *ids);
   int n = 0;
-  if (ids && store_batch_ids_in_state(st, RUN_RUNNING, ids, MAX_ACTIVE, &n) == STORE_OK) {
+  /* shared store: the feeder adopts running batches whose lease is free (share_batches) */
+  if (ids && !m->shared &&
+      store_batch_ids_in_state(st, RUN_RUNNING, ids, MAX_ACTIVE, &n) == STORE_OK) {
     active **tail = &m->list;
     for (int i = 0; i < n; i++) {
       active *a = load_active(m, ids[i]);
@@ -430,6 +495,9 @@ int batch_mgr_submit(batch_mgr *m, const char *text, size_t len, api_errors *err
   out->definition = NULL;
   free(def);
   if (rc != STORE_OK) return STORE_EIO;
+  if (m->shared) /* this replica feeds it */
+    store_batch_lease(m->st, out->id, jobs_lease_owner(m->jobs), jobs_now(), jobs_lease_s(m->jobs),
+                      NULL);
   active *a = load_active(m, out->id);
   if (!a) return STORE_EIO;
   pthread_mutex_lock(&m->mu);

@@ -807,6 +807,14 @@ const char *jobs_replica(jobs *j) {
   return j->replica;
 }
 
+const char *jobs_lease_owner(jobs *j) {
+  return j->owner;
+}
+
+double jobs_lease_s(jobs *j) {
+  return j->cfg.lease_s;
+}
+
 int jobs_db_down(jobs *j, char *why, size_t len) {
   if (!atomic_load(&j->db_down)) return 0;
   if (why) snprintf(why, len, "the database does not answer");

@@ -130,6 +130,9 @@ double jobs_now(void); /* unix time (s) */
 
 /* This replica's name (jobs_config.replica). */
 const char *jobs_replica(jobs *j);
+/* The lease owner of this process (unique per process) and the lease (s) (shared store). */
+const char *jobs_lease_owner(jobs *j);
+double jobs_lease_s(jobs *j);
 /* 1 while a shared store does not answer (why gets the reason). */
 int jobs_db_down(jobs *j, char *why, size_t len);
 

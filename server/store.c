@@ -125,6 +125,11 @@ void store_chunks_clear(store_chunk *c, int n) {
     c[i].data = NULL;
   }
 }
+int store_batch_lease(store *s, const char *id, const char *owner, double now_s, double lease_s,
+                      run_state *state) {
+  if (!s->type->batch_lease) return STORE_OK; /* one process: its batches are its own */
+  return s->type->batch_lease(s, id, owner, now_s, lease_s, state);
+}
 int store_ping(store *s) {
   return s->type->ping ? s->type->ping(s) : 0;
 }

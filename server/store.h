@@ -183,6 +183,11 @@ typedef struct store_type {
   int (*chunks)(store *s, const char *id, int from, int max, store_chunk *out, int *n);
   /* 0 when the database answers. */
   int (*ping)(store *s);
+  /* The feeder lease of batch id (shared stores: one replica feeds a batch): taken or
+   * renewed by owner until now_s + lease_s when it is free, expired or owner's already
+   * (STORE_OK), else STORE_CONFLICT; *state gets the batch's state either way. */
+  int (*batch_lease)(store *s, const char *id, const char *owner, double now_s, double lease_s,
+                     run_state *state);
   /* Batches. Inserts b (STORE_CONFLICT on a duplicate id). */
   int (*batch_insert)(store *s, const store_batch *b);
   /* full: also load the definition. */
@@ -250,6 +255,8 @@ int store_chunk_clear(store *s, const char *id, long long token);
 int store_chunks(store *s, const char *id, int from, int max, store_chunk *out, int *n);
 void store_chunks_clear(store_chunk *c, int n);
 int store_ping(store *s);
+int store_batch_lease(store *s, const char *id, const char *owner, double now_s, double lease_s,
+                      run_state *state);
 int store_batch_insert(store *s, const store_batch *b);
 int store_batch_get(store *s, const char *id, int full, store_batch *out);
 int store_batch_list(store *s, long long before, int max, store_batch *out, int *n, int *more);

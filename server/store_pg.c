@@ -209,6 +209,10 @@ static const char *const migrations[] = {
     "CREATE TABLE batch_runs("
     " batch_id TEXT NOT NULL, idx INTEGER NOT NULL, run_id TEXT NOT NULL, state TEXT NOT NULL,"
     " wall DOUBLE PRECISION NOT NULL DEFAULT 0, metrics TEXT, PRIMARY KEY(batch_id, idx));",
+    /* 4: the feeder lease of a batch (one replica feeds it; another adopts it when the
+     * lease runs out) */
+    "ALTER TABLE batches ADD COLUMN feeder TEXT,"
+    " ADD COLUMN feeder_until DOUBLE PRECISION NOT NULL DEFAULT 0;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -902,6 +906,28 @@ static int pg_batch_runs(store *base, const char *id, store_batch_run **out, int
   return STORE_OK;
 }
 
+static int pg_batch_lease(store *base, const char *id, const char *owner, double now_s,
+                          double lease_s, run_state *state) {
+  char now[32], until[32];
+  fmt_d(now, sizeof now, now_s);
+  fmt_d(until, sizeof until, now_s + lease_s);
+  const char *v[] = {id, owner, now, until};
+  PGresult *r = q(P(base), 0,
+                  "WITH u AS (UPDATE batches SET feeder = $2, feeder_until = $4::float8"
+                  "  WHERE id = $1 AND (feeder IS NULL OR feeder = $2 OR feeder_until < $3::float8)"
+                  "  RETURNING state)"
+                  " SELECT (SELECT count(*) FROM u), (SELECT state FROM batches WHERE id = $1)",
+                  4, v);
+  if (!r) return STORE_EIO;
+  int rc = PQgetisnull(r, 0, 1) ? STORE_NOTFOUND : lng(r, 0, 0) > 0 ? STORE_OK : STORE_CONFLICT;
+  if (rc != STORE_NOTFOUND && state) {
+    int k = run_state_from_name(PQgetvalue(r, 0, 1));
+    *state = k < 0 ? RUN_FAILED : (run_state)k;
+  }
+  PQclear(r);
+  return rc;
+}
+
 static int pg_ping(store *base) {
   PGresult *r = q(P(base), 0, "SELECT 1", 0, NULL);
   if (!r) return -1;
@@ -941,4 +967,5 @@ const store_type store_pg_type = {
     .batch_ids_in_state = pg_batch_ids_in_state,
     .batch_run_put = pg_batch_run_put,
     .batch_runs = pg_batch_runs,
+    .batch_lease = pg_batch_lease,
 };

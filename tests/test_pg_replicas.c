@@ -624,12 +624,109 @@ static void test_database_restart(void **state) {
   free(body);
 }
 
+/* A batch fed by r1, which is killed (-9, not restarted) while the batch runs: r2 adopts it
+ * when r1's feeder lease runs out, and the batch ends with every run succeeded. A cancel of
+ * another batch asked through the replica that does not feed it stops that batch. */
+static void test_batch_survives_its_replica(void **state) {
+  (void)state;
+  reps_up(2);
+  char *sc = scenario("batched", 20, 5);
+  size_t n = strlen(sc) + 1024;
+  char *body = malloc(n);
+  snprintf(body, n,
+           "{\"name\":\"grid\",\"base\":{\"scenario\":%s},\"sweep\":{\"axes\":[{\"name\":"
+           "\"u\",\"pointer\":\"/environment/wind/speed_m_s\",\"from\":3,\"to\":8,\"count\":"
+           "8}]},\"metrics\":[\"tension_max.tether\"]}",
+           sc);
+  resp q = at(&reps[0], "POST", "/v1/batches", body);
+  if (q.code != 202) print_error("POST /v1/batches: %ld %s\n", q.code, q.body);
+  assert_int_equal(q.code, 202);
+  cJSON *o = json(&q);
+  char id[64];
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&q);
+  usleep(800000); /* r1 has submitted its first runs */
+  rep_kill(&reps[0]);
+  char path[160];
+  snprintf(path, sizeof path, "/v1/batches/%s", id);
+  double t0 = now_s();
+  const char *st = "";
+  cJSON *b = NULL;
+  while (now_s() - t0 < 120) {
+    cJSON_Delete(b);
+    q = at(&reps[1], "GET", path, NULL);
+    assert_int_equal(q.code, 200);
+    b = json(&q);
+    resp_free(&q);
+    st = jstr(b, "status");
+    if (strcmp(st, "running") != 0) break;
+    usleep(200000);
+  }
+  assert_string_equal(st, "succeeded");
+  cJSON *runs = cJSON_GetObjectItem(b, "runs");
+  assert_int_equal((int)cJSON_GetObjectItem(runs, "succeeded")->valuedouble, 8);
+  assert_int_equal((int)cJSON_GetObjectItem(runs, "total")->valuedouble, 8);
+  cJSON_Delete(b);
+  char log[128];
+  snprintf(log, sizeof log, "%s.log", reps[1].dir);
+  print_message("batch finished %.1f s after its feeder was killed\n", now_s() - t0);
+  assert_true(count_in_file(log, "adopted") > 0); /* r2 took it over */
+
+  /* a second batch (longer runs) fed by r2, cancelled through r1 (restarted) */
+  rep_start(&reps[0]);
+  char *sc2 = scenario("batched-long", 150, 5);
+  char *body2 = malloc(strlen(sc2) + 1024);
+  snprintf(body2, strlen(sc2) + 1024,
+           "{\"name\":\"grid2\",\"base\":{\"scenario\":%s},\"sweep\":{\"axes\":[{\"name\":"
+           "\"u\",\"pointer\":\"/environment/wind/speed_m_s\",\"from\":3,\"to\":8,\"count\":"
+           "8}]},\"metrics\":[\"tension_max.tether\"]}",
+           sc2);
+  q = at(&reps[1], "POST", "/v1/batches", body2);
+  assert_int_equal(q.code, 202);
+  o = json(&q);
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&q);
+  usleep(500000);
+  snprintf(path, sizeof path, "/v1/batches/%s:cancel", id);
+  q = at(&reps[0], "POST", path, "");
+  assert_true(q.code == 202 || q.code == 200);
+  resp_free(&q);
+  snprintf(path, sizeof path, "/v1/batches/%s", id);
+  t0 = now_s();
+  int running = 1, cancelled = 0, ok = 0;
+  while (running && now_s() - t0 < 30) {
+    usleep(300000);
+    q = at(&reps[1], "GET", path, NULL);
+    b = json(&q);
+    resp_free(&q);
+    assert_string_equal(jstr(b, "status"), "cancelled");
+    runs = cJSON_GetObjectItem(b, "runs");
+    running = (int)cJSON_GetObjectItem(runs, "running")->valuedouble;
+    cancelled = (int)cJSON_GetObjectItem(runs, "cancelled")->valuedouble;
+    ok = (int)cJSON_GetObjectItem(runs, "succeeded")->valuedouble;
+    cJSON_Delete(b);
+  }
+  print_message("batch cancelled through the other replica: %d runs cancelled, %d succeeded, "
+                "none running after %.1f s\n",
+                cancelled, ok, now_s() - t0);
+  assert_int_equal(running, 0);
+  assert_true(cancelled >= 1);
+  assert_true(ok < 8);
+  free(body2);
+  free(sc2);
+  free(body);
+  free(sc);
+}
+
 int main(void) {
   signal(SIGPIPE, SIG_IGN);
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_shared_queue_any_replica_serves, setup, teardown),
       cmocka_unit_test_setup_teardown(test_fenced_write, setup, teardown),
       cmocka_unit_test_setup_teardown(test_database_restart, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_batch_survives_its_replica, setup, teardown),
       cmocka_unit_test_setup_teardown(test_chaos_kill9, setup, teardown),
   };
   return cmocka_run_group_tests(tests, group_setup, group_teardown);

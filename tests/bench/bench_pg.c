@@ -197,8 +197,8 @@ static void bench_claims(void) {
     store_append_event_fenced(st, x.id, "progress", "{\"fraction\":0.5,\"t_s\":1}", tok, NULL);
   }
   dt = now_s() - t0;
-  printf("   one connection: %d progress writes (renewal + event) in %.2f s: %.0f us each\n", W,
-         dt, 1e6 * dt / W);
+  printf("   one connection: %d progress writes (renewal + event) in %.2f s: %.0f us each\n", W, dt,
+         1e6 * dt / W);
   store_close(st);
 
   reset_db();
