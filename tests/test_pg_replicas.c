@@ -344,6 +344,7 @@ typedef struct sse_follow {
   long last_id; /* Last-Event-ID sent (0 = none) */
   char *body;
   double timeout_s;
+  int running_seen; /* atomic: the stream has delivered the run's "running" event */
 } sse_follow;
 
 static size_t sse_sink(char *p, size_t sz, size_t nm, void *u) {
@@ -354,6 +355,7 @@ static size_t sse_sink(char *p, size_t sz, size_t nm, void *u) {
   memcpy(b + have, p, n);
   b[have + n] = 0;
   f->body = b;
+  if (strstr(b, "event: running")) __atomic_store_n(&f->running_seen, 1, __ATOMIC_RELEASE);
   return n;
 }
 
@@ -415,11 +417,19 @@ static void test_chaos_kill9(void **state) {
   pthread_t th;
   assert_int_equal(pthread_create(&th, NULL, sse_follow_main, &f1), 0);
 
+  /* the first kill: r1, as soon as its stream has shown the followed run running */
+  double tw = now_s();
+  while (!__atomic_load_n(&f1.running_seen, __ATOMIC_ACQUIRE) && now_s() - tw < 30)
+    usleep(5000);
+  assert_true(__atomic_load_n(&f1.running_seen, __ATOMIC_ACQUIRE));
+  rep_kill(&reps[0]);
+  pthread_join(th, NULL); /* r1's stream broke with it */
+  rep_start(&reps[0]);
   char(*ids)[64] = calloc((size_t)runs, sizeof *ids);
   int *kind = calloc((size_t)runs, sizeof *kind);
   unsigned seed = 12345;
-  int submitted = 0, killed = 0;
-  double next_kill = now_s() + 1.0;
+  int submitted = 0, killed = 1;
+  double next_kill = now_s() + 0.5;
   while (submitted < runs || killed < kills) {
     if (submitted < runs) {
       replica *r = &reps[rand_r(&seed) % 3];
@@ -435,12 +445,9 @@ static void test_chaos_kill9(void **state) {
       }
     }
     if (killed < kills && now_s() >= next_kill) {
-      replica *r = killed == 0 ? &reps[0] : &reps[rand_r(&seed) % 3];
+      replica *r = &reps[rand_r(&seed) % 3];
       rep_kill(r);
       killed++;
-      if (killed == 1) {
-        pthread_join(th, NULL); /* r1's stream broke with it */
-      }
       rep_start(r);
       next_kill = now_s() + 0.4 + 0.6 * (rand_r(&seed) % 1000) / 1000.0;
     }
