@@ -41,6 +41,7 @@
 #include "server/batch_http.h"
 #include "server/limits.h"
 #include "server/log.h"
+#include "server/query.h"
 #include "server/traj_db.h"
 #include "server/gzip.h"
 #include "server/retention.h"
@@ -656,16 +657,6 @@ static enum MHD_Result reply_file(server *s, struct MHD_Connection *c, req *r, c
   return rc;
 }
 
-static int parse_long(const char *t, long lo, long hi, long *out) {
-  if (!t || !*t) return -1;
-  char *end;
-  errno = 0;
-  long v = strtol(t, &end, 10);
-  if (*end || errno || v < lo || v > hi) return -1;
-  *out = v;
-  return 0;
-}
-
 static int parse_double(const char *t, double *out) {
   if (!t || !*t) return -1;
   char *end;
@@ -715,21 +706,37 @@ static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r) {
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
-/* POST /v1/design, /v1/statics, /v1/stability: on the pool's analysis lane (server/analysis.h),
- * never on this thread. The connection is suspended until the job is done. */
-static void analysis_resume(void *arg) {
+/* ---- requests that wait on the pool (server/outcome.h) --------------------------- */
+
+static void resume_request(void *arg) {
   MHD_resume_connection(arg);
 }
 
+/* o's task, once done, resumes c (which the caller suspends before it submits the task:
+ * the pool thread may finish, and resume, before the submitter returns). */
+static void await_outcome(struct MHD_Connection *c, task_outcome *o) {
+  o->done = resume_request;
+  o->done_arg = c;
+}
+
+/* The problem a task left (errs: its validation errors, keyed by key; may be NULL). */
+static enum MHD_Result outcome_reply(server *s, struct MHD_Connection *c, req *r,
+                                     const task_outcome *o, const api_errors *errs,
+                                     const char *key) {
+  char ra[16];
+  snprintf(ra, sizeof ra, "%d", o->retry_after_s);
+  const char *hdrs[] = {o->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
+  return problem(s, c, r, (unsigned)o->status, o->slug, o->title, o->detail[0] ? o->detail : NULL,
+                 errs, key, hdrs);
+}
+
+/* POST /v1/design, /v1/statics, /v1/stability: on the pool's analysis lane (server/analysis.h),
+ * never on this thread. The connection is suspended until the job is done. */
 static enum MHD_Result analysis_reply(server *s, struct MHD_Connection *c, req *r) {
   const analysis_job *j = r->ajob;
-  if (j->status == MHD_HTTP_OK)
+  if (j->out.status == MHD_HTTP_OK)
     return reply_text(s, c, r, MHD_HTTP_OK, "application/json", j->json, strlen(j->json));
-  char ra[16];
-  snprintf(ra, sizeof ra, "%d", j->retry_after_s);
-  const char *hdrs[] = {j->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
-  return problem(s, c, r, (unsigned)j->status, j->slug, j->title, j->detail[0] ? j->detail : NULL,
-                 j->errs && j->errs->n ? j->errs : NULL, "pointer", hdrs);
+  return outcome_reply(s, c, r, &j->out, j->errs && j->errs->n ? j->errs : NULL, "pointer");
 }
 
 static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, analysis_kind kind) {
@@ -739,9 +746,7 @@ static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, a
   r->ajob = analysis_job_new(kind, r->body ? r->body : "", r->len, &s->limits,
                              s->cfg.analysis_timeout_s, ci ? ci->connect_fd : -1);
   if (!r->ajob) return internal_error(s, c, r, "out of memory");
-  r->ajob->done = analysis_resume;
-  r->ajob->done_arg = c;
-  /* Suspend first: the pool thread may finish (and resume) before we return. */
+  await_outcome(c, &r->ajob->out);
   MHD_suspend_connection(c);
   analysis_submit(s->pool, r->ajob);
   return MHD_YES;
@@ -884,7 +889,7 @@ static enum MHD_Result h_list(server *s, struct MHD_Connection *c, req *r) {
   }
   long limit = 50;
   const char *lt = query(c, "limit");
-  if (lt && parse_long(lt, 1, 500, &limit))
+  if (lt && query_long(lt, 1, 500, &limit))
     api_errors_add(&errs, "limit", "must be an integer 1..500");
   long long before = 0;
   const char *pt = query(c, "page_token");
@@ -959,7 +964,7 @@ static enum MHD_Result h_events(server *s, struct MHD_Connection *c, req *r) {
   const char *last = header(c, "Last-Event-ID");
   if (!last) last = query(c, "last_event_id");
   long last_id = 0;
-  if (last && *last && parse_long(last, 0, 0x7fffffffL, &last_id)) {
+  if (last && *last && query_long(last, 0, 0x7fffffffL, &last_id)) {
     api_errors e = {0};
     api_errors_add(&e, "Last-Event-ID", "must be a non-negative integer event id");
     return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "bad-header", "Invalid header", NULL, &e,
@@ -1011,7 +1016,7 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r) {
   api_errors errs = {0};
   const char *list = query(c, "channels"), *ns = query(c, "nseg");
   long nseg = 0;
-  if (ns && parse_long(ns, 16, 1L << 24, &nseg))
+  if (ns && query_long(ns, 16, 1L << 24, &nseg))
     api_errors_add(&errs, "nseg", "must be a power of two from 16 (samples per segment)");
   char buf[2048];
   const char *names[API_SPECTRUM_MAX_CHANNELS];
@@ -1134,7 +1139,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   if (t0 && parse_double(t0, &q.t0_s)) api_errors_add(&errs, "t0", "must be a finite number (s)");
   if (t1 && parse_double(t1, &q.t1_s)) api_errors_add(&errs, "t1", "must be a finite number (s)");
   if (t0 && t1 && q.t1_s < q.t0_s) api_errors_add(&errs, "t1", "must be >= t0");
-  if (stride && parse_long(stride, 1, 1000000000L, &q.stride))
+  if (stride && query_long(stride, 1, 1000000000L, &q.stride))
     api_errors_add(&errs, "stride", "must be an integer >= 1");
   /* reduce=minmax&points=N: peaks kept at any zoom (server/traj.h) */
   const char *reduce = query(c, "reduce"), *points = query(c, "points");
@@ -1143,7 +1148,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   if (points && !reduce) api_errors_add(&errs, "points", "needs reduce=minmax");
   if (reduce) {
     q.points = 1000;
-    if (points && parse_long(points, 2, 100000L, &q.points))
+    if (points && query_long(points, 2, 100000L, &q.points))
       api_errors_add(&errs, "points", "must be an integer from 2 to 100000 (time buckets)");
   }
   q.channels = query(c, "channels");
@@ -1222,25 +1227,15 @@ static enum MHD_Result check_arg(void *cls, enum MHD_ValueKind kind, const char 
   return MHD_YES;
 }
 
-static void render_resume(void *arg) {
-  MHD_resume_connection(arg);
-}
-
 /* Replies from a finished job: the PNG (200), 304, or its problem. */
 static enum MHD_Result render_reply(server *s, struct MHD_Connection *c, req *r) {
   rhttp_job *j = r->job;
-  char ra[16];
-  snprintf(ra, sizeof ra, "%d", j->retry_after_s);
-  const char *hdrs[] = {j->retry_after_s > 0 ? "Retry-After" : NULL, ra, NULL};
-  if (j->status != 200 && j->status != 304) {
-    if (j->param[0]) {
-      api_errors e = {0};
-      api_errors_add(&e, j->param, "%s", j->message);
-      return problem(s, c, r, (unsigned)j->status, j->slug, j->title, NULL, &e, "parameter", hdrs);
-    }
-    return problem(s, c, r, (unsigned)j->status, j->slug, j->title, j->detail, NULL, NULL, hdrs);
+  if (j->out.status != 200 && j->out.status != 304) {
+    api_errors e = {0};
+    if (j->param[0]) api_errors_add(&e, j->param, "%s", j->message);
+    return outcome_reply(s, c, r, &j->out, j->param[0] ? &e : NULL, "parameter");
   }
-  struct MHD_Response *resp = j->status == 304
+  struct MHD_Response *resp = j->out.status == 304
                                   ? MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT)
                                   : buffer_response(r, (const char *)j->png, j->len, "image/png");
   if (!resp) return internal_error(s, c, r, "out of memory");
@@ -1254,7 +1249,7 @@ static enum MHD_Result render_reply(server *s, struct MHD_Connection *c, req *r)
     snprintf(t, sizeof t, "%.6g", j->t_used_s);
     MHD_add_response_header(resp, "X-Render-T-S", t);
   }
-  return reply(s, c, r, (unsigned)j->status, resp);
+  return reply(s, c, r, (unsigned)j->out.status, resp);
 }
 
 static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
@@ -1292,11 +1287,9 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
   r->job = rhttp_job_new(run.id, run.scenario, run_state_terminal(run.state), &p);
   store_run_clear(&run);
   if (!r->job) return internal_error(s, c, r, "out of memory");
-  r->job->done = render_resume;
-  r->job->done_arg = c;
+  await_outcome(c, &r->job->out);
   if (rhttp_prepare(s->render, r->job, header(c, "If-None-Match")) == RHTTP_DONE)
     return render_reply(s, c, r);
-  /* Suspend first: the render thread may finish (and resume) before we return. */
   MHD_suspend_connection(c);
   rhttp_submit(s->render, r->job);
   return MHD_YES;
