@@ -824,6 +824,14 @@ const char *jobs_replica(jobs *j) {
   return j->replica;
 }
 
+const char *jobs_lease_owner(jobs *j) {
+  return j->owner;
+}
+
+double jobs_lease_s(jobs *j) {
+  return j->cfg.lease_s;
+}
+
 int jobs_db_down(jobs *j, char *why, size_t len) {
   if (!atomic_load(&j->db_down)) return 0;
   if (why) snprintf(why, len, "the database does not answer");
@@ -1006,6 +1014,9 @@ jobs *jobs_create(const jobs_config *cfg, task_pool *p, store *st, sse_hub *hub,
     snprintf(j->owner, sizeof j->owner, "%s/%ld-%lx", j->replica, (long)getpid(),
              (unsigned long)ts.tv_nsec ^ (unsigned long)ts.tv_sec);
   }
+  /* shared store: a progress event is two statements (lease renewal + event) on the one
+   * database every replica writes to; at most two per second per run (bench-pg measures) */
+  if (j->shared && j->cfg.progress_min_interval_s < 0.5) j->cfg.progress_min_interval_s = 0.5;
   if (j->shared)
     clear_local_trajectories(j); /* a cache of the database's: attempts may have moved */
   else

@@ -46,7 +46,8 @@
  * does not answer marks the jobs "database down" (not ready, submissions 503, workers
  * claim nothing; running runs go on and their final transition is kept and retried) until
  * a ping answers. There is no start-up recovery: runs of a dead replica come back through
- * their expired leases.
+ * their expired leases. Progress events are at least 0.5 s apart (each is a lease renewal
+ * and an event row in the shared database).
  *
  * Threads: jobs_submit/jobs_cancel from HTTP threads; the jobs mutex serialises the
  * queue-full check with the store insert and guards the fault message and the kept
@@ -129,6 +130,9 @@ double jobs_now(void); /* unix time (s) */
 
 /* This replica's name (jobs_config.replica). */
 const char *jobs_replica(jobs *j);
+/* The lease owner of this process (unique per process) and the lease (s) (shared store). */
+const char *jobs_lease_owner(jobs *j);
+double jobs_lease_s(jobs *j);
 /* 1 while a shared store does not answer (why gets the reason). */
 int jobs_db_down(jobs *j, char *why, size_t len);
 
