@@ -112,8 +112,9 @@ test: deps
 	@$(MAKE) --no-print-directory $(TEST_BIN) $(BIN)
 	@sh tests/run.sh $(BUILD) $(TEST_BIN)
 
+# AEROTETHER_TEST_SLOW: the browser tests' wait ceilings x5 (sanitizer builds run slower)
 asan:
-	@$(MAKE) --no-print-directory SANITIZER=address,undefined test
+	@AEROTETHER_TEST_SLOW=5 $(MAKE) --no-print-directory SANITIZER=address,undefined test
 
 # The tests that run the service's threads (HTTP, event streams, workers, store, renders).
 SERVER_TESTS := test_http test_http_hardening test_jobs test_pool test_server_analysis \
@@ -123,7 +124,8 @@ tsan: deps
 
 tsan-run:
 	@$(MAKE) --no-print-directory $(SERVER_TESTS:%=$(BUILD)/tests/%) $(BIN)
-	@TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tests/tsan.supp" \
+	@AEROTETHER_TEST_SLOW=5 \
+	  TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$(CURDIR)/tests/tsan.supp" \
 	  sh tests/run.sh $(BUILD) $(SERVER_TESTS:%=$(BUILD)/tests/%)
 
 chaos: all

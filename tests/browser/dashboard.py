@@ -37,6 +37,9 @@ import time
 import urllib.request
 
 TIMEOUT_S = 60
+# ceilings of the waits below times this (make asan / make tsan set 5: a sanitizer build
+# on a loaded machine runs the scenarios several times slower); the waits end on conditions
+SLOW = float(os.environ.get("AEROTETHER_TEST_SLOW") or 1)
 
 
 class WS:
@@ -127,6 +130,7 @@ class Page:
         return r["result"].get("value")
 
     def wait(self, expr, what, timeout_s=TIMEOUT_S):
+        timeout_s *= SLOW
         t0 = time.time()
         while time.time() - t0 < timeout_s:
             v = self.js(expr)
