@@ -637,7 +637,7 @@ static void test_database_restart(void **state) {
 static void test_batch_survives_its_replica(void **state) {
   (void)state;
   reps_up(2);
-  char *sc = scenario("batched", 20, 5);
+  char *sc = scenario("batched", 120, 5); /* runs long enough that the batch outlives r1 */
   size_t n = strlen(sc) + 1024;
   char *body = malloc(n);
   snprintf(body, n,
@@ -653,10 +653,26 @@ static void test_batch_survives_its_replica(void **state) {
   snprintf(id, sizeof id, "%s", jstr(o, "id"));
   cJSON_Delete(o);
   resp_free(&q);
-  usleep(800000); /* r1 has submitted its first runs */
-  rep_kill(&reps[0]);
   char path[160];
   snprintf(path, sizeof path, "/v1/batches/%s", id);
+  /* r1 has fed its first runs (one ended, the batch still running): then kill it. A
+   * fixed wait let the whole batch end first on an idle machine. */
+  double tw = now_s();
+  for (;;) {
+    q = at(&reps[1], "GET", path, NULL);
+    assert_int_equal(q.code, 200);
+    cJSON *w = json(&q);
+    resp_free(&q);
+    const cJSON *wr = cJSON_GetObjectItem(w, "runs");
+    int done = (int)cJSON_GetObjectItem(wr, "done")->valuedouble;
+    int running = strcmp(jstr(w, "status"), "running") == 0;
+    cJSON_Delete(w);
+    assert_true(running); /* not ended before the kill */
+    if (done >= 1) break;
+    assert_true(now_s() - tw < 120);
+    usleep(50000);
+  }
+  rep_kill(&reps[0]);
   double t0 = now_s();
   const char *st = "";
   cJSON *b = NULL;
