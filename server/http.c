@@ -320,6 +320,7 @@ struct req {
   rhttp_job *job;     /* render route: the job while (and after) a render thread has it */
   analysis_job *ajob; /* analysis routes: the job while (and after) the pool has it */
   report_job *rep;    /* report, bundle: its views on the render lane, then the page */
+  int held;           /* counted in server.held: suspended for a pool task */
   const char *url;
   char *body;
   size_t len, cap;
@@ -352,6 +353,7 @@ static void completed(void *cls, struct MHD_Connection *c, void **con_cls,
   guard_set_phase(s->guard, socket_ctx(c), GUARD_HEADERS); /* the next request's headers */
   req *r = *con_cls;
   if (!r) return;
+  if (r->held) atomic_fetch_sub(&s->held, 1);
   rhttp_job_free(r->job);
   analysis_job_free(r->ajob);
   report_job_free(r->rep);
@@ -784,6 +786,14 @@ static enum MHD_Result h_validate(server *s, struct MHD_Connection *c, req *r) {
 
 /* ---- requests that wait on the pool (server/outcome.h) --------------------------- */
 
+/* r waits on a pool task with its connection suspended: counted until its answer has
+ * gone (completed), so that server_stop lets the answers of the tasks it stopped out
+ * before it closes the connections. */
+static void hold(server *s, req *r) {
+  if (!r->held) atomic_fetch_add(&s->held, 1);
+  r->held = 1;
+}
+
 static void resume_request(void *arg) {
   MHD_resume_connection(arg);
 }
@@ -823,6 +833,7 @@ static enum MHD_Result h_analysis(server *s, struct MHD_Connection *c, req *r, a
                              s->cfg.analysis_timeout_s, ci ? ci->connect_fd : -1);
   if (!r->ajob) return internal_error(s, c, r, "out of memory");
   await_outcome(c, &r->ajob->out);
+  hold(s, r);
   MHD_suspend_connection(c);
   analysis_submit(s->pool, r->ajob);
   return MHD_YES;
@@ -1285,6 +1296,7 @@ static enum MHD_Result report_start(server *s, struct MHD_Connection *c, req *r,
   if (!r->rep) return internal_error(s, c, r, "out of memory");
   if (ready) return report_reply(s, c, r, bundle);
   /* Suspend first: a render thread may finish (and resume) before we return. */
+  hold(s, r);
   MHD_suspend_connection(c);
   report_job_submit(r->rep);
   return MHD_YES;
@@ -1584,6 +1596,7 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
   await_outcome(c, &r->job->out);
   if (rhttp_prepare(s->render, r->job, header(c, "If-None-Match")) == RHTTP_DONE)
     return render_reply(s, c, r);
+  hold(s, r);
   MHD_suspend_connection(c);
   rhttp_submit(s->render, r->job);
   return MHD_YES;

@@ -36,6 +36,7 @@ struct server {
   struct MHD_Daemon *d;
   guard *guard;          /* per-request deadlines, connection headroom */
   atomic_int big_parses; /* bodies over 64 KiB being parsed now */
+  atomic_int held;       /* requests suspended for a pool task, answer not yet sent */
   int port;
   int stopping;
   pthread_mutex_t maint_mu;

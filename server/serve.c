@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "api/traj_index.h"
@@ -241,6 +242,10 @@ void server_stop(server *s) {
   pool_shutdown(s->pool);
   sse_hub_shutdown(s->hub);
   bhttp_shutdown(s->batches); /* ends the batch event streams */
+  /* the requests the pool just answered (503 shutting-down) get their answers out before
+   * the connections close (bounded: a client that does not read is cut after 2 s) */
+  for (int i = 0; i < 200 && atomic_load(&s->held) > 0; i++)
+    nanosleep(&(struct timespec){.tv_nsec = 10000000}, NULL);
   if (s->d) MHD_stop_daemon(s->d);
   s->d = NULL;
   server_free(s);
