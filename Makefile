@@ -133,6 +133,10 @@ $(BUILD)/coef_example: $(BUILD)/tools/coef_example.o $(BUILD)/tests/models.o $(B
 $(BUILD)/bench: $(BUILD)/tests/bench/bench.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
 
+$(BUILD)/bench_physics: $(BUILD)/tests/bench/bench_physics.o $(BUILD)/tests/models.o \
+                        $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
 $(BUILD)/bench_render: $(BUILD)/tests/bench/bench_render.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
 
@@ -166,9 +170,10 @@ bench-instr: deps
 	sh tools/bench_instr.sh $(BUILD)/bench_instr 10 30 100
 
 bench: deps
-	@$(MAKE) --no-print-directory $(BUILD)/bench $(BUILD)/bench_wind $(BUILD)/bench_render $(BUILD)/bench_speed $(BUILD)/bench_batch $(BIN)
+	@$(MAKE) --no-print-directory $(BUILD)/bench $(BUILD)/bench_wind $(BUILD)/bench_render $(BUILD)/bench_speed $(BUILD)/bench_batch $(BUILD)/bench_physics $(BIN)
 	$(BUILD)/bench
 	$(BUILD)/bench_speed
+	$(BUILD)/bench_physics
 	$(BUILD)/bench_wind
 	$(BUILD)/bench_render
 	$(BUILD)/bench_batch

@@ -129,6 +129,7 @@ static const group groups[] = {
     {"/points/*/body/fins/*", &api_fin_table},
     {"/points/*/body/coefficients", &scn_coef_table},
     {"/points/*/body/attachments/*", &scn_attach_table},
+    {"/points/*/body/ballonet", &scn_ballonet_table},
     {"/lines/*", &scn_line_table},
     {"/lines/*/material", &scn_material_table},
     {"/simulation", &sim_table},

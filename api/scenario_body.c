@@ -147,8 +147,33 @@ enum {
   B_AMASS,
   B_AIR,
   B_COEF,
+  B_BALLONET,
   B_N
 };
+/* "ballonet" of a streamlined body (sim/ballonet.h) */
+static void ballonet_extent(api_errors *e, const cJSON *arr, const char *ptr, void *b) {
+  static const api_row r = {.type = API_T_NUM, .lo = 0, .hi = 1000, .unit = "m"};
+  const api_row rows[2] = {r, r};
+  api_fields_vec(e, arr, ptr, 2, rows,
+                 "an array of 2 numbers [fore, aft], stations from the nose (m), each >= 0 and "
+                 "<= 1000",
+                 ((sim_ballonet_def *)b)->extent_m);
+}
+enum { BL_FRAC, BL_MASS, BL_GAS, BL_FREQ, BL_SPRING, BL_DAMP, BL_EXT, BL_N };
+static const api_row ballonet_rows[BL_N] = {
+    /* exactly one of the air volume fraction and the air mass */
+    API_NUM("air_fraction", sim_ballonet_def, air_fraction, API_LO_OPEN, 0, 0.9, 0, "-"),
+    API_NUM("air_mass_kg", sim_ballonet_def, air_mass_kg, API_LO_OPEN, 0, 1e6, 0, "kg"),
+    API_NUM("gas_density_ratio", sim_ballonet_def, gas_density_ratio, API_HAS_DEF | API_HI_OPEN, 0,
+            1, SIM_HELIUM_AIR_RATIO, "-"),
+    /* at most one of the frequency and the spring; neither: k = m_s g / BM (the geometry) */
+    API_NUM("frequency_hz", sim_ballonet_def, frequency_hz, API_LO_OPEN, 0, 10, 0, "Hz"),
+    API_NUM("spring_N_m", sim_ballonet_def, spring_N_m, API_LO_OPEN, 0, 1e9, 0, "N/m"),
+    API_NUM("damping_ratio", sim_ballonet_def, damping_ratio, API_HAS_DEF, 0, 10, 0.1, "-"),
+    /* absent: the middle half of the hull; checked against the hull by sim_model_create */
+    API_HANDLER("extent_m", 0, ballonet_extent),
+};
+const api_table scn_ballonet_table = API_TABLE(ballonet_rows);
 static const api_row body_rows[B_N] = {
     API_NUM("diameter_m", point_in, p.diameter_m, API_LO_OPEN, 0, 1000, 0, "m"),
     API_ENUM("drag", point_in, p.drag, 0, sim_drag_model_names, SIM_DRAG_MODEL_COUNT,
@@ -176,13 +201,14 @@ static const api_row body_rows[B_N] = {
     API_BOOL("added_mass", point_in, r.added_mass, API_HAS_DEF, 1),
     API_BOOL("aerodynamics", point_in, r.aerodynamics, API_HAS_DEF, 1),
     API_HANDLER("coefficients", 0, coefficients),
+    API_CHILD("ballonet", 0, point_in, r.ballonet, scn_ballonet_table),
 };
 const api_table scn_body_table = API_TABLE(body_rows);
 /* the sphere-only and streamlined-only keys of a body */
 static const int body_sphere_keys[] = {B_D, B_DRAG, B_CD, B_AREA, B_ADDED};
 static const int body_stream_keys[] = {
-    B_HULL, B_AERO, B_FINS, B_INERTIA, B_CG,  B_ATTACH, B_PSI,         B_THETA,
-    B_PHI,  B_YAW,  B_TRIM, B_AMASS,   B_AIR, B_COEF,   B_HARNESS_PTS, B_HARNESS_CDA};
+    B_HULL, B_AERO, B_FINS,  B_INERTIA, B_CG,   B_ATTACH,      B_PSI,         B_THETA,   B_PHI,
+    B_YAW,  B_TRIM, B_AMASS, B_AIR,     B_COEF, B_HARNESS_PTS, B_HARNESS_CDA, B_BALLONET};
 
 /* one harness attachment point of a streamlined body (sim_attach_def) */
 enum { AT_NAME, AT_POS, AT_N };
@@ -239,6 +265,17 @@ static void parse_streamlined(scn_ctx *c, const char *ptr, const cJSON **bf, poi
                      "%s is for a sphere body; a streamlined body (type "
                      "\"streamlined\") has a hull instead",
                      body_rows[body_sphere_keys[k]].key);
+  if (bf[B_BALLONET] && cJSON_IsObject(bf[B_BALLONET])) {
+    const sim_ballonet_def *b = &r->ballonet;
+    const int has_f = cJSON_GetObjectItemCaseSensitive(bf[B_BALLONET], "air_fraction") != NULL,
+              has_m = cJSON_GetObjectItemCaseSensitive(bf[B_BALLONET], "air_mass_kg") != NULL;
+    api_pointer_key(p, ptr, "ballonet");
+    if (has_f == has_m)
+      api_errors_add(c->errs, p, "give exactly one of air_fraction (-) and air_mass_kg (kg); %s",
+                     has_f ? "both are given" : "neither is given");
+    if (b->frequency_hz > 0.0 && b->spring_N_m > 0.0)
+      api_errors_add(c->errs, p, "give at most one of frequency_hz (Hz) and spring_N_m (N/m)");
+  }
   if (!bf[B_HULL]) {
     api_pointer_key(p, ptr, "hull");
     api_errors_add(c->errs, p, "is required for a streamlined body");

@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/ballonet.h"
 #include "sim/body.h"
 #include "sim/break.h"
 #include "sim/consts.h"
@@ -531,6 +532,11 @@ int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err)
   int next_free = number_nodes(def, &z, m, slave0);
   build_elements(def, m, slave0, next_free);
   rc = lump_masses(def, &z, m, slave0, scratch, err);
+  for (int i = 0; !rc && i < m->n_rigid; i++) /* the ballonets' states after the bodies' */
+    if (m->rigids[i].bal_on) {
+      m->rigids[i].bal_y = m->n_state;
+      m->n_state += 2;
+    }
   if (!rc) {
     memset(scratch, 0, sizeof(double) * (size_t)z.n_nodes);
     stable_step(m, scratch);

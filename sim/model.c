@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/ballonet.h"
 #include "sim/break.h"
 #include "sim/consts.h"
 #include "sim/rigid.h"
@@ -91,8 +92,10 @@ sim_data *sim_data_alloc(const sim_model *m) {
   if (sim_gust_cache_size(m->gust, m->n_nodes) == 0) d->gust_cache = NULL;
   for (int l = 0; l < m->n_lines; l++)
     d->line_length[l] = d->line_mass_length[l] = m->lines[l].length_m;
-  for (int i = 0; i < m->n_rigid; i++)
+  for (int i = 0; i < m->n_rigid; i++) {
     d->rigid_minv[SIM_RIGID_CACHE * i + 36] = NAN;
+    d->bal_minv[SIM_BALLONET_CACHE * i + 49] = NAN;
+  }
   if (m->n_elements) memcpy(d->elements, m->elements, sizeof(sim_element) * (size_t)m->n_elements);
   sim_data_sync_elements(d, 0, m->n_elements);
   memcpy(d->node_mass, m->node_mass, sizeof(double) * (size_t)m->n_nodes);
@@ -147,6 +150,7 @@ void sim_data_rewind(const sim_model *m, sim_data *d) {
     memcpy(q, m->rigids[i].q0, sizeof(double) * 4);
     q[4] = q[5] = q[6] = 0.0;
   }
+  if (m->n_state > 6 * nf + 7 * m->n_rigid) sim_ballonet_set_equilibrium(m, d->y);
 }
 
 static int set_line_length(const sim_model *m, sim_data *d, int line, double length_m,

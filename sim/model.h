@@ -256,6 +256,8 @@ typedef struct sim_data {
                            of its 6x6 mass matrix about O (36, SI), then the lumped line masses
                            at O and at its attachment points it was computed for (kg);
                            recomputed by sim_rigid_derivative when one changes (NAN: not yet) */
+  double *bal_minv;     /* per rigid body: its ballonet's cache (SIM_BALLONET_CACHE each,
+                           sim/rigid.h): the inverse coupled mass matrix and its line masses */
   double *rigid_out;    /* per rigid body: psi theta phi alpha beta (rad), airspeed (m/s)
                            (SIM_RIGID_NOUT each), set by sim_update_outputs */
   double *rigid_moment; /* per rigid body: net moment about O of lines, weight, lift and air
@@ -328,6 +330,7 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(double, line_length, m->n_lines)                                                               \
   X(double, line_mass_length, m->n_lines)                                                          \
   X(double, rigid_minv, SIM_RIGID_CACHE * m->n_rigid)                                              \
+  X(double, bal_minv, SIM_BALLONET_CACHE * m->n_rigid)                                             \
   X(sim_element, elements, m->n_elements)                                                          \
   X(double, node_mass, m->n_nodes)                                                                 \
   X(double, inv_mass, m->n_free)                                                                   \

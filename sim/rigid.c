@@ -21,6 +21,7 @@ sim_rigid_def sim_default_rigid_def(void) {
   r.yaw_into_wind = 1;
   r.added_mass = 1;
   r.aerodynamics = 1;
+  r.ballonet = sim_default_ballonet_def();
   return r;
 }
 
@@ -81,6 +82,64 @@ static void hull_rotary(const sim_hull *h, double dk_eta, double cdc, double rf[
 }
 
 #define bad(err, ...) sim_error_set(err, SIM_EINVAL, 0.0, where, __VA_ARGS__)
+
+/* The ballonet of body r (sim/ballonet.h): geometry, moving mass, spring, damper, pressure
+ * height. Nothing when the definition has no air. */
+static int build_ballonet(const sim_model *m, const sim_point_def *p, const sim_rigid_def *def,
+                          sim_rigid *r, sim_error *err, const char *where) {
+  const sim_ballonet_def *b = &def->ballonet;
+  if (b->air_fraction == 0.0 && b->air_mass_kg == 0.0) return 0;
+  if (!isfinite(b->air_fraction) || !isfinite(b->air_mass_kg) || !isfinite(b->frequency_hz) ||
+      !isfinite(b->spring_N_m) || !isfinite(b->damping_ratio) || !isfinite(b->gas_density_ratio) ||
+      b->frequency_hz < 0.0 || b->spring_N_m < 0.0 || b->damping_ratio < 0.0 ||
+      !(b->gas_density_ratio >= 0.0 && b->gas_density_ratio < 1.0))
+    return bad(err, "ballonet values must be finite and >= 0, the gas density ratio below 1");
+  double f =
+      b->air_mass_kg > 0.0 ? b->air_mass_kg / (r->rho0 * r->hull.volume_m3) : b->air_fraction;
+  if (!(f > 0.0 && f <= 0.9))
+    return bad(err, "ballonet air volume fraction %.4g outside (0, 0.9]", f);
+  sim_ballonet_geom g;
+  if (sim_ballonet_geometry(&r->hull, f, b->extent_m, &g))
+    return bad(err,
+               "the ballonet air (%.4g of the hull) does not fit between its ends (stations "
+               "%.4g..%.4g m; 0 0: the middle half of the hull)",
+               f, b->extent_m[0], b->extent_m[1]);
+  r->bal_on = 1;
+  r->bal_fraction = f;
+  r->bal_volume = g.volume_m3;
+  r->bal_bm = g.bm_m;
+  r->bal_m = r->rho0 * g.volume_m3 * (1.0 - b->gas_density_ratio);
+  if (!(r->bal_m < r->mass))
+    return bad(err, "the ballonet's moving mass %.6g kg is not below the body's mass %.6g kg",
+               r->bal_m, r->mass);
+  r->bal_r0[0] = g.centroid_m[0] + r->r_b[0];
+  r->bal_r0[1] = r->r_b[1];
+  r->bal_r0[2] = g.centroid_m[1] + r->r_b[2];
+  if (b->spring_N_m > 0.0)
+    r->bal_k = b->spring_N_m;
+  else if (b->frequency_hz > 0.0)
+    r->bal_k = r->bal_m * (2.0 * SIM_PI * b->frequency_hz) * (2.0 * SIM_PI * b->frequency_hz);
+  else
+    r->bal_k = r->bal_m * m->gravity / g.bm_m;
+  if (!(r->bal_k > 0.0))
+    return bad(err, "the ballonet needs a spring: give frequency_hz or spring_N_m (no gravity)");
+  r->bal_c = 2.0 * b->damping_ratio * sqrt(r->bal_k * r->bal_m);
+  const double lb = b->extent_m[0] == 0.0 && b->extent_m[1] == 0.0
+                        ? 0.5 * r->hull.length_m
+                        : b->extent_m[1] - b->extent_m[0];
+  r->bal_slim = 0.3 * lb;
+  r->bal_kstop = 100.0 * r->bal_k;
+  for (int a = 0; a < 6; a++)
+    for (int c = 0; c < 6; c++)
+      r->bal_a7[7 * a + c] = r->m6[6 * a + c];
+  const double ms = r->bal_m, bb[6] = {ms, 0.0, 0.0, 0.0, ms * r->bal_r0[2], -ms * r->bal_r0[1]};
+  for (int a = 0; a < 6; a++) /* m_s (e_x, r x e_x): r x e_x does not depend on s */
+    r->bal_a7[7 * a + 6] = r->bal_a7[7 * 6 + a] = bb[a];
+  r->bal_a7[48] = ms;
+  r->bal_pressure_height =
+      sim_ballonet_pressure_height(&m->atmosphere, p->pos_m[2] + m->atmosphere.site_altitude_m, f);
+  return 0;
+}
 
 int sim_rigid_build(const sim_model *m, int point, const sim_rigid_def *def, sim_rigid *r,
                     sim_error *err) {
@@ -202,7 +261,7 @@ int sim_rigid_build(const sim_model *m, int point, const sim_rigid_def *def, sim
   double psi = def->euler0_rad[0];
   if (def->yaw_into_wind) psi = atan2(-m->wind_dir[1], -m->wind_dir[0]);
   sim_quat_from_euler(psi, def->euler0_rad[1], def->euler0_rad[2], r->q0);
-  return 0;
+  return build_ballonet(m, p, def, r, err, where);
 }
 
 /* Index and weight of x in the increasing grid g (n stations), end values held. */
@@ -399,6 +458,45 @@ void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], cons
   }
 }
 
+/* Solves the symmetric positive definite 7x7 system a x = b in place (Cholesky): the body and
+ * its ballonet (sim/ballonet.h). */
+static void chol7(double *a, double *b) {
+  enum { N = 7 };
+  double il[N];
+#pragma GCC unroll 8
+  for (int j = 0; j < N; j++) {
+    double s = a[N * j + j];
+#pragma GCC unroll 8
+    for (int k = 0; k < j; k++)
+      s -= a[N * j + k] * a[N * j + k];
+    il[j] = 1.0 / sqrt(s);
+#pragma GCC unroll 8
+    for (int i = j + 1; i < N; i++) {
+      double t = a[N * i + j];
+#pragma GCC unroll 8
+      for (int k = 0; k < j; k++)
+        t -= a[N * i + k] * a[N * j + k];
+      a[N * i + j] = t * il[j];
+    }
+  }
+#pragma GCC unroll 8
+  for (int i = 0; i < N; i++) {
+    double t = b[i];
+#pragma GCC unroll 8
+    for (int k = 0; k < i; k++)
+      t -= a[N * i + k] * b[k];
+    b[i] = t * il[i];
+  }
+#pragma GCC unroll 8
+  for (int i = N - 1; i >= 0; i--) {
+    double t = b[i];
+#pragma GCC unroll 8
+    for (int k = i + 1; k < N; k++)
+      t -= a[N * k + i] * b[k];
+    b[i] = t * il[i];
+  }
+}
+
 /* Solves the symmetric positive definite 6x6 system a x = b in place (Cholesky). */
 static void chol6(double *a, double *b) {
   for (int j = 0; j < 6; j++) {
@@ -545,8 +643,121 @@ void sim_rigid_slaved_kinematics(const sim_model *m, sim_data *d, const double *
   }
 }
 
+/* The derivatives of body r from its accelerations b6 = (a, omega_dot) (body axes): the node's
+ * acceleration (inertial), the quaternion's rate (with the |q| = 1 restoring term), the rates'. */
+static inline void body_rates_out(const sim_model *m, const sim_rigid *r, const double *q,
+                                  const double *w, const double rot[9], const double b6[6],
+                                  double *dydt) {
+  mul(rot, b6, dydt + 3 * m->n_free + 3 * r->node);
+  double *dq = dydt + r->y0, *dw = dq + 4;
+  double qq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  double g = QUAT_GAIN * (1.0 - qq);
+  dq[0] = -0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]) + g * q[0];
+  dq[1] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]) + g * q[1];
+  dq[2] = 0.5 * (q[0] * w[1] + q[3] * w[0] - q[1] * w[2]) + g * q[2];
+  dq[3] = 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]) + g * q[3];
+  dw[0] = b6[3];
+  dw[1] = b6[4];
+  dw[2] = b6[5];
+}
+
+/* The inverse of body i's coupled 7x7 mass matrix (sim/ballonet.h): the body's 6x6 with its
+ * line masses and the coupling m_s (e_x, r0 x e_x), cached in d->bal_minv until a lumped line
+ * mass on the body changes (layout: 49 entries, then the masses it was computed for). */
+static const double *ballonet_minv(const sim_data *d, const sim_rigid *r, int i) {
+  double *c = d->bal_minv + SIM_BALLONET_CACHE * i;
+  const double ml = d->node_mass[r->node];
+  int stale = !(c[49] == ml);
+  for (int k = 0; k < r->n_attach; k++)
+    stale |= !(c[50 + k] == d->node_mass[r->attach_node0 + k]);
+  if (!stale) return c;
+  double a7[49];
+  memcpy(a7, r->bal_a7, sizeof a7);
+  a7[0] += ml;
+  a7[8] += ml;
+  a7[16] += ml;
+  if (r->n_attach) {
+    double extra[36] = {0};
+    add_attach_masses(r, d->node_mass, extra);
+    for (int a = 0; a < 6; a++)
+      for (int b = 0; b < 6; b++)
+        a7[7 * a + b] += extra[6 * a + b];
+  }
+  for (int col = 0; col < 7; col++) {
+    double a[49], e[7] = {0, 0, 0, 0, 0, 0, 0};
+    memcpy(a, a7, sizeof a);
+    e[col] = 1.0;
+    chol7(a, e);
+    for (int j = 0; j < 7; j++)
+      c[7 * j + col] = e[j];
+  }
+  c[49] = ml;
+  for (int k = 0; k < r->n_attach; k++)
+    c[50 + k] = d->node_mass[r->attach_node0 + k];
+  return c;
+}
+
+/* Body i with its ballonet (sim/ballonet.h): the coupled equations, whose mass matrix is
+ * constant (the air's kinetic energy T_s = 1/2 m_s |u + omega x r0 + s_dot e_x|^2), solved for
+ * the body's (a, omega_dot) into b6 and the ballonet's (s_dot, s_ddot) into ds; fb, mb the
+ * external loads (body axes, about O, the air's weight at its displaced centroid included).
+ * With p_u = m_s s_dot e_x, p_w = m_s s_dot (r0 x e_x) the air's momenta beyond the rigid
+ * body's, the Boltzmann-Hamel equations add to the rigid body's (a form, sim/rigid.h):
+ *   force  - m_s s_dot w x e_x,   moment  - w x p_w - u x p_u,
+ *   air    m_s e_x.(a + w_dot x r0) + m_s s_ddot = Q_s + m_s e_x.(w x u),
+ * u = R^T v_O, Q_s = e_x.(m_s g_b) + spring - c s_dot. */
+static void ballonet_accel(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
+                           const double *y, const double w[3], const double rot[9],
+                           const double fb[3], const double mb[3], double b6[6], double ds[2]) {
+  const double s = y[r->bal_y], sd = y[r->bal_y + 1], ms = r->bal_m, *r0 = r->bal_r0;
+  const double *minv = ballonet_minv(d, r, i);
+  /* the rigid body's velocity terms (the air rigid at r0, as the other bodies') */
+  const double *s1 = NULL, *io = r->i_o;
+  double s1b[3];
+  if (r->n_attach) {
+    double *cache = d->rigid_minv + SIM_RIGID_CACHE * i;
+    attach_cache(d, r, cache);
+    s1 = cache + 37 + SIM_RIGID_MAX_ATTACH;
+    io = s1 + 3;
+  } else {
+    for (int j = 0; j < 3; j++)
+      s1b[j] = r->mass * r->r_g[j];
+    s1 = s1b;
+  }
+  double wr[3], fv[3], iw[3], mv[3], u[3], pw[3], wp[3], up[3], wu[3];
+  sim_vec3_cross(w, s1, wr);
+  sim_vec3_cross(w, wr, fv); /* w x (w x s1) */
+  mul(io, w, iw);
+  sim_vec3_cross(w, iw, mv); /* w x (I_O w) */
+  mul_t(rot, d->vel + 3 * r->node, u);
+  const double msd = ms * sd;
+  const double wex[3] = {0.0, w[2], -w[1]}; /* w x e_x */
+  pw[0] = 0.0;                              /* m_s s_dot (r0 x e_x) */
+  pw[1] = msd * r0[2];
+  pw[2] = -msd * r0[1];
+  sim_vec3_cross(w, pw, wp);
+  up[0] = 0.0; /* u x (m_s s_dot e_x) */
+  up[1] = msd * u[2];
+  up[2] = -msd * u[1];
+  sim_vec3_cross(w, u, wu);
+  double x[7];
+  for (int j = 0; j < 3; j++) {
+    x[j] = fb[j] - fv[j] - msd * wex[j];
+    x[3 + j] = mb[j] - mv[j] - wp[j] - up[j];
+  }
+  x[6] = -ms * m->gravity * rot[6] + sim_ballonet_spring(r, s, NULL) - r->bal_c * sd + ms * wu[0];
+  for (int j = 0; j < 6; j++) {
+    const double *mr = minv + 7 * j;
+    b6[j] = mr[0] * x[0] + mr[1] * x[1] + mr[2] * x[2] + mr[3] * x[3] + mr[4] * x[4] +
+            mr[5] * x[5] + mr[6] * x[6];
+  }
+  const double *mr = minv + 42;
+  ds[0] = sd;
+  ds[1] = mr[0] * x[0] + mr[1] * x[1] + mr[2] * x[2] + mr[3] * x[3] + mr[4] * x[4] + mr[5] * x[5] +
+          mr[6] * x[6];
+}
+
 void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, double *dydt) {
-  const int nf = m->n_free;
   for (int i = 0; i < m->n_rigid; i++) {
     const sim_rigid *r = &m->rigids[i];
     const int k = r->node;
@@ -595,9 +806,20 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
         mb[j] += ma[j];
       }
     }
+    if (r->bal_on) { /* the ballonet's weight at its displaced centroid (sim/ballonet.h) */
+      const double s = y[r->bal_y], gm = r->bal_m * m->gravity;
+      mb[1] += s * gm * rot[8]; /* (s e_x) x (m_s g_b), g_b = -g R^T e_Z */
+      mb[2] -= s * gm * rot[7];
+    }
     /* the total force at O, inertial, for the statics' residual */
     mul(rot, fb, fi);
     mul(rot, mb, d->rigid_moment + 3 * i);
+    if (r->bal_on) {
+      double b6[6];
+      ballonet_accel(m, d, r, i, y, w, rot, fb, mb, b6, dydt + r->bal_y);
+      body_rates_out(m, r, q, w, rot, b6, dydt);
+      continue;
+    }
     /* velocity terms of the real mass (and of the masses at the attachment points):
        m w x (w x r_G), w x (I_O w); the inverse mass matrix, cached until a lumped line mass
        on the body changes (winches) */
@@ -639,17 +861,7 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
       b6[j] = mr[0] * rhs[0] + mr[1] * rhs[1] + mr[2] * rhs[2] + mr[3] * rhs[3] + mr[4] * rhs[4] +
               mr[5] * rhs[5];
     }
-    mul(rot, b6, dydt + 3 * nf + 3 * k);
-    double *dq = dydt + r->y0, *dw = dq + 4;
-    double qq = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-    double g = QUAT_GAIN * (1.0 - qq);
-    dq[0] = -0.5 * (q[1] * w[0] + q[2] * w[1] + q[3] * w[2]) + g * q[0];
-    dq[1] = 0.5 * (q[0] * w[0] + q[2] * w[2] - q[3] * w[1]) + g * q[1];
-    dq[2] = 0.5 * (q[0] * w[1] + q[3] * w[0] - q[1] * w[2]) + g * q[2];
-    dq[3] = 0.5 * (q[0] * w[2] + q[1] * w[1] - q[2] * w[0]) + g * q[3];
-    dw[0] = b6[3];
-    dw[1] = b6[4];
-    dw[2] = b6[5];
+    body_rates_out(m, r, q, w, rot, b6, dydt);
   }
 }
 
@@ -698,6 +910,13 @@ double sim_rigid_energy(const sim_model *m, const sim_data *d) {
         wk[j] += x[j];
       ke +=
           0.5 * d->node_mass[r->attach_node0 + a] * (wk[0] * wk[0] + wk[1] * wk[1] + wk[2] * wk[2]);
+    }
+    if (r->bal_on) { /* the air's own motion (sim/ballonet.h) */
+      const double sb = d->y[r->bal_y], sd = d->y[r->bal_y + 1], ms = r->bal_m, *r0 = r->bal_r0;
+      double es;
+      sim_ballonet_spring(r, sb, &es);
+      ke += ms * sd * (x[0] + x[4] * r0[2] - x[5] * r0[1]) + 0.5 * ms * sd * sd;
+      ke += es + ms * m->gravity * sb * rot[6]; /* spring and end stop, weight */
     }
     /* sim_energy counted 1/2 v^2 / inv_mass for this node: take it back */
     ke -= 0.5 / d->inv_mass[k] * (vo[0] * vo[0] + vo[1] * vo[1] + vo[2] * vo[2]);

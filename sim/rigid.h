@@ -47,6 +47,7 @@
 #define SIM_RIGID_H
 
 #include "sim/aero.h"
+#include "sim/ballonet.h"
 #include "sim/hull.h"
 #include "sim/model.h"
 #include "sim/quat.h"
@@ -149,10 +150,12 @@ typedef struct sim_rigid_def {
                                        them and clears the model's copy of this pointer) */
   int n_attach;                     /* harness attachment points, 0..SIM_RIGID_MAX_ATTACH */
   sim_attach_def attach[SIM_RIGID_MAX_ATTACH]; /* their names and body positions */
-  double harness_cda_m2; /* drag area C_d A of a flying harness that is not modelled as lines
-                            (seed 001: the sum of its cables' projected areas times their C_d),
-                            drag 1/2 rho C_d A |u - v_O| (u - v_O) at O with the air u at O
-                            (m^2); 0 (default): none */
+  sim_ballonet_def ballonet; /* the ballonet air as a moving mass (sim/ballonet.h); its
+                               air_fraction and air_mass_kg 0 (default): none, the air rigid */
+  double harness_cda_m2;     /* drag area C_d A of a flying harness that is not modelled as lines
+                                (seed 001: the sum of its cables' projected areas times their C_d),
+                                drag 1/2 rho C_d A |u - v_O| (u - v_O) at O with the air u at O
+                                (m^2); 0 (default): none */
 } sim_rigid_def;
 
 #define SIM_RIGID_NOUT 6 /* per-body outputs: psi theta phi alpha beta airspeed */
@@ -199,6 +202,20 @@ typedef struct sim_rigid {
                        are numbered after the fixed nodes, sim/system.h) */
   double attach_r[SIM_RIGID_MAX_ATTACH][3]; /* attachment k - O, body (m) */
   double harness_cda;                       /* C_d A of the unmodelled harness, at O (m^2) */
+  /* the ballonet (sim/ballonet.h), when bal_on */
+  int bal_on;          /* 1: the ballonet air moves (2 states at bal_y) */
+  int bal_y;           /* index of its s (m) in the state vector; s_dot (m/s) follows */
+  double bal_m;        /* the moving mass m_s = (rho_air - rho_gas) V_air (kg) */
+  double bal_r0[3];    /* the air centroid at s = 0 (level attitude) - O, body (m) */
+  double bal_k;        /* spring constant along body x (N/m) */
+  double bal_c;        /* damping coefficient (N s/m) */
+  double bal_slim;     /* |s| beyond which the end stop acts: 0.3 x the ballonet's length (m) */
+  double bal_kstop;    /* the end stop's stiffness, 100 k (N/m) */
+  double bal_bm;       /* longitudinal metacentric radius of the air (m) */
+  double bal_volume;   /* V_air (m^3) */
+  double bal_fraction; /* V_air / V_hull (-) */
+  double bal_pressure_height; /* the gas fills the hull here (m above sea level) */
+  double bal_a7[49];          /* the coupled mass matrix at s = 0 without line masses (SI) */
 } sim_rigid;
 
 /* Per-run cache of body i at d->rigid_minv + SIM_RIGID_CACHE i (recomputed by
@@ -211,6 +228,10 @@ typedef struct sim_rigid {
  *   [48, 57)  their inertia about O, I_O + sum m_k (|r_k|^2 I - r_k r_k^T) (kg m^2, body)
  * Entries past [36] are used by bodies with attachment points only. */
 #define SIM_RIGID_CACHE (37 + SIM_RIGID_MAX_ATTACH + 12)
+/* Per-run cache of body i's ballonet at d->bal_minv + SIM_BALLONET_CACHE i: the inverse of its
+ * coupled 7x7 mass matrix (49), the line masses at O and at its attachment points it was
+ * computed for (NAN: not yet). */
+#define SIM_BALLONET_CACHE (50 + SIM_RIGID_MAX_ATTACH)
 
 sim_rigid_def sim_default_rigid_def(void); /* default hull, Jones-DeLaurier, no fins */
 

@@ -24,6 +24,8 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
           3 * m->n_slaved + m->n_elements;
   for (int l = 0; l < m->n_lines; l++)
     n += 3 * (m->lines[l].n_elements - 1) + (m->line_breakable[l] != 0);
+  for (int r = 0; r < m->n_rigid; r++)
+    n += m->rigids[r].bal_on;
   size_t nx = (size_t)(n_extra ? n_extra : 1), nr = (size_t)(m->n_rigid ? m->n_rigid : 1);
   sim_channels *c =
       calloc(1, sizeof *c + sizeof(sim_channel) * (size_t)(n ? n : 1) + sizeof(double) * (nx + nr));
@@ -123,6 +125,15 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
     ch->index = l;
     ch->comp = 0;
   }
+  for (int r = 0; r < m->n_rigid; r++) {
+    if (!m->rigids[r].bal_on) continue;
+    sim_channel *ch = &c->ch[k++];
+    snprintf(ch->name, sizeof ch->name, "%s.ballonet_x", m->points[m->rigids[r].point].name);
+    ch->unit = "m";
+    ch->kind = SIM_CH_BALLONET;
+    ch->index = r;
+    ch->comp = 0;
+  }
   for (int i = 0; i < n_extra; i++, k++) {
     sim_channel *ch = &c->ch[k];
     snprintf(ch->name, sizeof ch->name, "%s", names[i]);
@@ -170,6 +181,9 @@ void sim_channels_eval(const sim_model *m, const sim_data *d, const sim_channels
       break;
     case SIM_CH_LINE_BROKEN:
       row[k] = d->line_broken[ch->index];
+      break;
+    case SIM_CH_BALLONET:
+      row[k] = d->y[m->rigids[ch->index].bal_y];
       break;
     case SIM_CH_KIND_COUNT:
       row[k] = 0.0;

@@ -30,6 +30,8 @@ typedef enum {
                           it (N); index = element */
   SIM_CH_LINE_BROKEN,  /* the broken element of a line that can break, 1 from end a, 0 while
                           intact (-) (sim/break.h); index = line */
+  SIM_CH_BALLONET,     /* the ballonet air's displacement s along the body x axis from its
+                          level position (m) (sim/ballonet.h); index = rigid body */
   SIM_CH_KIND_COUNT
 } sim_channel_kind;
 
@@ -56,7 +58,8 @@ typedef struct sim_channels {
  * "<point>.airspeed" (m/s), then the axial force of every element "<line>.e<k>.tension"
  * (N, k = 1 from end a), so that a picture drawn from a recorded row shows the tensions
  * the simulator computed (winch-paid-out lengths and damping included), then for every line
- * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact). psi is unwrapped from
+ * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact), then for every
+ * body with a ballonet "<point>.ballonet_x" (m, sim/ballonet.h). psi is unwrapped from
  * sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its statistics mean
  * something; this assumes less than pi of turn between two samples. One allocation; free with
  * sim_channels_free. */

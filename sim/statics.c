@@ -2,6 +2,8 @@
  * The algorithms and their constants are described in sim/statics.h. */
 #include "sim/statics.h"
 
+#include "sim/ballonet.h"
+
 #include "sim/quat.h"
 #include "sim/rigid.h"
 
@@ -286,6 +288,7 @@ static void apply_x(const sim_model *m, nwork *w) {
     double p[3] = {v[0] * inv_l, v[1] * inv_l, v[2] * inv_l};
     sim_quat_turn(p, b, w->y + m->rigids[i].y0);
   }
+  sim_ballonet_set_equilibrium(m, w->y); /* the static shift of the ballonet air */
 }
 
 /* Folds the rotation unknowns into the base quaternions (the rotations become zero). */
@@ -424,8 +427,9 @@ static void load_y(const sim_model *m, const sim_data *d, nwork *w) {
   const int n = w->np;
   memcpy(w->y, d->y, sizeof(double) * (size_t)n);
   memset(w->y + n, 0, sizeof(double) * (size_t)n);
-  for (int i = 2 * n; i < m->n_state; i++)
+  for (int i = 2 * n; i < 2 * n + 7 * m->n_rigid; i++)
     w->y[i] = (i - 2 * n) % 7 < 4 ? d->y[i] : 0.0;
+  sim_ballonet_set_equilibrium(m, w->y); /* the static shift (sim/ballonet.h) */
   memcpy(w->x, d->y, sizeof(double) * (size_t)n);
   for (int i = 0; i < w->nb; i++) {
     const double *q = d->y + m->rigids[i].y0;
@@ -512,6 +516,7 @@ static int newton(const sim_model *m, sim_data *d, nwork *w, const sim_statics_c
   if (isfinite(r))
     for (int i = 0; i < w->nb; i++)
       memcpy(d->y + m->rigids[i].y0, w->y + m->rigids[i].y0, sizeof(double) * 4);
+  sim_ballonet_set_equilibrium(m, d->y);
   *res = r;
   *scale = s;
   return rc;
