@@ -6,6 +6,8 @@
 #   make asan       the whole suite under ASan/UBSan (= make SANITIZER=address,undefined test)
 #   make tsan       the server tests under ThreadSanitizer (tests/tsan.supp: uninstrumented libs)
 #   make chaos      the service under attack and faults (tests/chaos/chaos.sh, a few minutes)
+#   make chaos-pg   3 replicas on one PostgreSQL under kill -9 (heavier than in make test)
+#   make bench-pg   PostgreSQL vs SQLite store benchmarks (claims, latency, status p99, grid)
 #   make clean
 
 CC       ?= cc
@@ -17,9 +19,12 @@ PORT     ?= 8080
 PKGS     := libcjson:libcjson-dev cmocka:libcmocka-dev libmicrohttpd:libmicrohttpd-dev \
             sqlite3:libsqlite3-dev libcurl:libcurl4-openssl-dev osmesa:libosmesa6-dev \
             libpng:libpng-dev freetype2:libfreetype-dev lapacke:liblapacke-dev \
-            nettle:nettle-dev zlib:zlib1g-dev
-# Files that must exist (path:Debian package).
-FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core
+            nettle:nettle-dev zlib:zlib1g-dev libpq:libpq-dev
+# Files that must exist (path:Debian package). PostgreSQL's server: the tests start one
+# (tests/pgtest.c); python3-yaml: the deploy lint (tools/lint_deploy.py).
+FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core \
+            /usr/lib/postgresql/15/bin/initdb:postgresql \
+            /usr/lib/python3/dist-packages/yaml/__init__.py:python3-yaml
 PKG_NAMES := $(foreach p,$(PKGS),$(word 1,$(subst :, ,$(p))))
 
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
@@ -33,12 +38,17 @@ ifneq ($(SANITIZER),)
   CFLAGS_BASE += -fsanitize=$(SANITIZER) -fno-omit-frame-pointer -fno-sanitize-recover=all
   LDFLAGS += -fsanitize=$(SANITIZER)
 endif
+ifneq ($(findstring thread,$(SANITIZER)),)
+  # gcc instruments the ifunc resolvers of target_clones, which run before the TSan runtime
+  # is up (a segfault at load): the TSan build takes the scalar element loop
+  CFLAGS_BASE += -DSIM_NO_AVX2
+endif
 
 # pkg-config is only asked once the dependency check has passed.
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKG_NAMES) 2>/dev/null)
 # libOSMesa is not linked: render/gl_osmesa.c dlopens it at the first render context, so
 # the commands that never render do not load the GL stack (its headers are still needed).
-PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib 2>/dev/null) -ldl
+PKG_LIBS   = $(shell pkg-config --libs libcjson libmicrohttpd sqlite3 libpng freetype2 lapacke nettle zlib libpq 2>/dev/null) -ldl
 CURL_LIBS  = $(shell pkg-config --libs libcurl 2>/dev/null)
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null) $(CURL_LIBS)
 
@@ -55,7 +65,7 @@ TEST_SRC   := $(wildcard tests/test_*.c)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
-.PHONY: all test asan tsan tsan-run chaos bench bench-instr bench-turb serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -94,7 +104,7 @@ $(BIN): $(BUILD)/server/main.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
-                  $(BUILD)/tests/http_client.o $(BUILD)/libaerotether.a
+                  $(BUILD)/tests/http_client.o $(BUILD)/tests/pgtest.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 test: deps
@@ -105,7 +115,8 @@ asan:
 	@$(MAKE) --no-print-directory SANITIZER=address,undefined test
 
 # The tests that run the service's threads (HTTP, event streams, workers, store, renders).
-SERVER_TESTS := test_http test_render_http test_store_sqlite test_metrics test_traj
+SERVER_TESTS := test_http test_http_hardening test_jobs test_pool test_server_analysis \
+                test_render_http test_store test_metrics test_traj
 tsan: deps
 	@$(MAKE) --no-print-directory SANITIZER=thread tsan-run
 
@@ -116,6 +127,18 @@ tsan-run:
 
 chaos: all
 	sh tests/chaos/chaos.sh $(BIN)
+
+# The multi-replica chaos test, heavier than in `make test`: 3 replicas on one PostgreSQL,
+# 120 runs, 40 kill -9 (tests/test_pg_replicas.c).
+chaos-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/tests/test_pg_replicas $(BIN)
+	PG_CHAOS_RUNS=120 PG_CHAOS_KILLS=40 sh tests/run.sh $(BUILD) $(BUILD)/tests/test_pg_replicas
+
+# PostgreSQL vs SQLite: claims, submission -> first progress, status p99, a grid on 1 vs 2
+# replicas (tests/bench/bench_pg.c; starts its own PostgreSQL).
+bench-pg: deps
+	@$(MAKE) --no-print-directory $(BUILD)/bench_pg $(BIN)
+	AEROTETHER_BIN=$(BIN) $(BUILD)/bench_pg
 
 # The validation record (issue 16): every reproduction case, docs/validation.md and its plots.
 # The plots need Debian's matplotlib (installed here, not for `make test`, which runs the
@@ -135,6 +158,11 @@ $(BUILD)/bench: $(BUILD)/tests/bench/bench.o $(BUILD)/tests/models.o $(BUILD)/li
 
 $(BUILD)/bench_physics: $(BUILD)/tests/bench/bench_physics.o $(BUILD)/tests/models.o \
                         $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
+$(BUILD)/bench_pg: $(BUILD)/tests/bench/bench_pg.o $(BUILD)/tests/pgtest.o \
+                   $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/tests/models.o \
+                   $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 $(BUILD)/bench_render: $(BUILD)/tests/bench/bench_render.o $(BUILD)/tests/models.o $(BUILD)/libaerotether.a

@@ -24,7 +24,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <poll.h>
 #include <sys/socket.h>
+#include <time.h>
 
 #include <cjson/cJSON.h>
 
@@ -39,6 +41,7 @@
 #include "server/batch_http.h"
 #include "server/limits.h"
 #include "server/log.h"
+#include "server/traj_db.h"
 #include "server/gzip.h"
 #include "server/retention.h"
 #include "server/traj.h"
@@ -270,11 +273,19 @@ struct req {
   const char *url;
   char *body;
   size_t len, cap;
-  int answered;     /* a response has been queued */
-  int too_large;    /* a chunked body passed the limit: what follows is dropped */
-  size_t discarded; /* bytes dropped since (the connection is closed past DISCARD_MAX_BYTES) */
-  int prechecked;   /* route, method, auth and size checks done */
-  int gzip;         /* the client accepts gzip (Accept-Encoding) */
+  int answered;     /* a response has been queued (or written: raw) */
+  int body_coming;  /* a POST whose body has not been read yet (see write_refusal) */
+  int raw;          /* the answer was written on the socket by write_refusal */
+  size_t discarded; /* body bytes dropped after the answer (see write_refusal) */
+  double refused_s; /* when write_refusal wrote the answer (monotonic s) */
+  /* the body is checked as it arrives (scan_body), not in one pass at its end */
+  size_t utf8_ok; /* bytes known to be valid UTF-8 */
+  size_t scanned; /* bytes counted for values */
+  size_t values;  /* JSON values so far (json_values) */
+  int in_str;     /* the scan is inside a string */
+  int esc;        /* ... right after a backslash */
+  int prechecked; /* route, method, auth and size checks done */
+  int gzip;       /* the client accepts gzip (Accept-Encoding) */
 };
 
 static void *socket_ctx(struct MHD_Connection *c) {
@@ -392,6 +403,86 @@ static enum MHD_Result reply_json(server *s, struct MHD_Connection *c, req *r, u
   return reply_json_h(s, c, r, code, o, NULL);
 }
 
+/* ---- refusing a request whose body is still coming --------------------------------
+ * libmicrohttpd 0.9.75 cannot queue a response while it receives a body, and a response
+ * queued before the body makes it stop reading and close with the body unread: the kernel
+ * then resets the connection, which can destroy the answer before the client reads it
+ * (curl reports a send error instead of the 413). So an error for a POST whose body is
+ * still coming is written on the socket here, complete (status line, headers, Content-
+ * Length, Connection: close), and the write side is shut (FIN). What the client still
+ * sends is read and dropped (a lingering close, so that the client can read the answer
+ * before a reset: for LINGER_S or up to LINGER_MAX_BYTES, within the body deadline), then
+ * the connection is closed. Clients that read while they send (curl, browsers) stop at
+ * the answer (curl after 1-4 MB on loopback). */
+#define LINGER_S         2.0
+#define LINGER_MAX_BYTES ((size_t)8 << 20)
+
+static double mono_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static enum MHD_Result add_raw_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                      const char *value) {
+  (void)kind;
+  if (strcasecmp(key, "Connection") != 0 && strcasecmp(key, "Content-Length") != 0)
+    fprintf(cls, "%s: %s\r\n", key, value ? value : "");
+  return MHD_YES;
+}
+
+/* Writes resp (its headers; body: the len bytes of body) on r's socket and shuts the write
+ * side; 0 if it all went out. resp is destroyed. */
+static int write_refusal(server *s, struct MHD_Connection *c, req *r, unsigned code,
+                         struct MHD_Response *resp, const char *body, size_t len) {
+  add_cors(s, c, resp);
+  MHD_add_response_header(resp, "X-Aerotether-Version", api_version());
+  char *raw = NULL;
+  size_t raw_len = 0;
+  FILE *f = open_memstream(&raw, &raw_len);
+  if (f) {
+    const char *phrase = MHD_get_reason_phrase_for(code);
+    char date[64];
+    time_t now = time(NULL);
+    struct tm tm;
+    strftime(date, sizeof date, "%a, %d %b %Y %H:%M:%S GMT", gmtime_r(&now, &tm));
+    fprintf(f, "HTTP/1.1 %u %s\r\nDate: %s\r\n", code, phrase && *phrase ? phrase : "Error", date);
+    MHD_get_response_headers(resp, add_raw_header, f);
+    fprintf(f, "Content-Length: %zu\r\nConnection: close\r\n\r\n", len);
+    fwrite(body, 1, len, f);
+    if (fclose(f) != 0) {
+      free(raw);
+      raw = NULL;
+    }
+  }
+  MHD_destroy_response(resp);
+  metrics_http(s->m, method_label(r->method), routes[r->route].path, (int)code);
+  r->answered = r->raw = 1;
+  r->refused_s = mono_s();
+  const union MHD_ConnectionInfo *ci =
+      MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+  int rc = -1;
+  if (ci && raw) {
+    size_t off = 0;
+    struct pollfd pfd = {.fd = ci->connect_fd, .events = POLLOUT};
+    /* a few hundred bytes into an empty send buffer: at most a short wait */
+    for (int tries = 0; off < raw_len && tries < 20; tries++) {
+      ssize_t w = send(ci->connect_fd, raw + off, raw_len - off, MSG_NOSIGNAL);
+      if (w > 0) {
+        off += (size_t)w;
+      } else if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) {
+        poll(&pfd, 1, 50);
+      } else {
+        break;
+      }
+    }
+    if (off == raw_len) rc = 0;
+    shutdown(ci->connect_fd, SHUT_WR);
+  }
+  free(raw);
+  return rc;
+}
+
 /* THE error path: every error response is built here and counted by slug. errs (may be
  * NULL) become "errors": [{<key>: ..., "message": ...}], key "pointer" for body fields,
  * "parameter" for query parameters. hdrs: extra name/value pairs, NULL-terminated. */
@@ -428,11 +519,17 @@ static enum MHD_Result problem(server *s, struct MHD_Connection *c, req *r, unsi
   metrics_problem(s->m, slug);
   SRV_LOG(DEBUG, "%s %s -> %u %s%s%s", method_label(r->method), r->url ? r->url : "", code, slug,
           detail ? ": " : "", detail ? detail : "");
+  if (r->body_coming) r->gzip = 0; /* written as is by write_refusal */
   struct MHD_Response *resp =
       t ? buffer_response(r, t, strlen(t), "application/problem+json") : NULL;
-  free(t);
   for (int i = 0; resp && hdrs && hdrs[i]; i += 2)
     MHD_add_response_header(resp, hdrs[i], hdrs[i + 1]);
+  if (resp && r->body_coming) {
+    int rc = write_refusal(s, c, r, code, resp, t, strlen(t));
+    free(t);
+    return rc == 0 ? MHD_YES : MHD_NO;
+  }
+  free(t);
   return reply(s, c, r, code, resp);
 }
 
@@ -509,6 +606,7 @@ static cJSON *run_json(const store_run *r) {
   else
     cJSON_AddNullToObject(o, "error");
   if (r->idem_key[0]) cJSON_AddStringToObject(o, "idempotency_key", r->idem_key);
+  if (r->replica[0]) cJSON_AddStringToObject(o, "replica", r->replica);
   cJSON *l = cJSON_AddObjectToObject(o, "links");
   char b[160];
   snprintf(b, sizeof b, "/v1/runs/%s", r->id);
@@ -945,6 +1043,7 @@ static enum MHD_Result h_spectrum(server *s, struct MHD_Connection *c, req *r) {
   store_run_clear(&run);
   char path[4200], msg[300];
   snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, r->param);
+  if (run_state_terminal(st)) traj_db_fetch(s->st, r->param, path); /* ran on another replica */
   cJSON *o = NULL;
   rc = st == RUN_QUEUED ? API_SPECTRUM_ENOFILE
                         : api_spectrum(path, names, n, (int)nseg, &o, msg, sizeof msg);
@@ -1064,6 +1163,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   store_run_clear(&run);
   char path[4200];
   snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, r->param);
+  if (run_state_terminal(st)) traj_db_fetch(s->st, r->param, path); /* ran on another replica */
   traj_reader *tr = NULL;
   char msg[300];
   rc = st == RUN_QUEUED ? TRAJ_ENOFILE : traj_open(path, &q, &tr, msg, sizeof msg);
@@ -1184,6 +1284,11 @@ static enum MHD_Result h_render(server *s, struct MHD_Connection *c, req *r) {
     return problem(s, c, r, MHD_HTTP_CONFLICT, "no-sample", "No sample yet",
                    "the run is queued and has no sampled state yet", NULL, NULL, hdrs);
   }
+  if (run_state_terminal(run.state)) { /* it may have run on another replica */
+    char path[4200];
+    snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, run.id);
+    traj_db_fetch(s->st, run.id, path);
+  }
   r->job = rhttp_job_new(run.id, run.scenario, run_state_terminal(run.state), &p);
   store_run_clear(&run);
   if (!r->job) return internal_error(s, c, r, "out of memory");
@@ -1250,7 +1355,7 @@ static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r) {
                    s->stopping ? "the server is stopping" : "the store does not answer", NULL, NULL,
                    NULL);
   char why[320];
-  if (jobs_storage_fault(s->jobs, why, sizeof why)) {
+  if (jobs_storage_fault(s->jobs, why, sizeof why) || jobs_db_down(s->jobs, why, sizeof why)) {
     char detail[400];
     snprintf(detail, sizeof detail, "storage: %s", why);
     return problem(s, c, r, MHD_HTTP_SERVICE_UNAVAILABLE, "not-ready", "Not ready", detail, NULL,
@@ -1273,6 +1378,8 @@ static enum MHD_Result h_ready(server *s, struct MHD_Connection *c, req *r) {
   cJSON_AddNumberToObject(o, "queue_capacity", jobs_capacity(s->jobs));
   cJSON_AddNumberToObject(o, "workers", jobs_workers(s->jobs));
   cJSON_AddNumberToObject(o, "workers_busy", jobs_busy(s->jobs));
+  cJSON_AddStringToObject(o, "replica", jobs_replica(s->jobs));
+  cJSON_AddStringToObject(o, "store", s->st->type->name);
   return reply_json(s, c, r, MHD_HTTP_OK, o);
 }
 
@@ -1285,6 +1392,8 @@ static enum MHD_Result h_metrics(server *s, struct MHD_Connection *c, req *r) {
   g.workers = jobs_workers(s->jobs);
   g.workers_busy = jobs_busy(s->jobs);
   g.sse_clients = sse_hub_clients(s->hub);
+  g.replica = jobs_replica(s->jobs);
+  g.store = s->st->type->name;
   rhttp_stats rs;
   rhttp_get_stats(s->render, &rs);
   g.render_threads = rs.threads_ready;
@@ -1476,7 +1585,6 @@ static size_t body_limit(const server *s, const req *r) {
     lim = s->cfg.max_sync_body_bytes;
   return lim;
 }
-#define DISCARD_MAX_BYTES ((size_t)1 << 20)
 
 /* Request line and header limits, checked here so that the answer is problem+json:
  * libmicrohttpd answers HTML itself (414, 431) only past its per-connection buffer
@@ -1590,6 +1698,19 @@ static int precheck(server *s, struct MHD_Connection *c, req *r, enum MHD_Result
 }
 
 static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r);
+static void scan_body(req *r);
+static enum MHD_Result too_many_values(server *s, struct MHD_Connection *c, req *r);
+
+/* A body follows the headers and the client sends it without waiting for a 100 Continue
+ * (with Expect: 100-continue it waits, so an answer queued now is read before any body). */
+static int body_coming(struct MHD_Connection *c) {
+  const char *expect = header(c, "Expect");
+  if (expect && strcasecmp(expect, "100-continue") == 0) return 0;
+  const char *te = header(c, "Transfer-Encoding"), *cl = header(c, "Content-Length");
+  for (const char *p = te; p && *p; p++) /* "chunked" in any case, e.g. "gzip, chunked" */
+    if (strncasecmp(p, "chunked", 7) == 0) return 1;
+  return cl && strtoull(cl, NULL, 10) > 0;
+}
 
 static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const char *url,
                                       const char *method, const char *version,
@@ -1613,35 +1734,38 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     if (r->method == M_POST) {
       enum MHD_Result res;
       r->prechecked = 1;
+      r->body_coming = body_coming(c);
       if (precheck(s, c, r, &res)) return res;
       /* a full queue answers 429 before the body is read or parsed */
       if (r->route == R_RUNS && refuse_early(s, c)) return queue_full(s, c, r);
     }
     return MHD_YES;
   }
-  if (r->answered) { /* an early error reply is queued: discard the rest of the body */
+  if (r->answered) { /* refused early: drop the rest of the body (write_refusal) */
+    size_t n = *upload_data_size;
     *upload_data_size = 0;
-    return MHD_YES;
+    r->discarded += n;
+    if (r->raw && n == 0) return MHD_NO; /* the body has ended: close */
+    if (r->discarded <= LINGER_MAX_BYTES && mono_s() - r->refused_s < LINGER_S) return MHD_YES;
+    SRV_LOG(DEBUG, "%s %s: %zu bytes sent after the refusal: connection closed", method, url,
+            r->discarded);
+    return MHD_NO;
   }
   if (*upload_data_size > 0) {
     size_t n = *upload_data_size;
     *upload_data_size = 0;
-    if (r->too_large || r->len + n > body_limit(s, r)) {
-      /* A chunked body passed the limit (one with Content-Length got its 413 before a byte
-       * was read). libmicrohttpd cannot answer in the middle of a body: up to
-       * DISCARD_MAX_BYTES more are read and dropped, so that a body a little over the limit
-       * still gets its 413 at its end; past that the connection is closed. */
-      r->too_large = 1;
+    if (r->len + n > body_limit(s, r)) {
+      /* a chunked body passed the limit (one with Content-Length got its 413 before a byte
+       * was read): refused now, not at its end */
+      char detail[128];
+      snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes", body_limit(s, r));
       free(r->body);
       r->body = NULL;
       r->len = r->cap = 0;
-      r->discarded += n;
-      if (r->discarded <= DISCARD_MAX_BYTES) return MHD_YES;
-      SRV_LOG(DEBUG, "%s %s: chunked body %zu bytes over %zu: connection closed", method, url,
-              r->discarded, body_limit(s, r));
-      metrics_problem(s->m, "body-too-large");
-      metrics_http(s->m, method_label(r->method), routes[r->route].path, 413);
-      return MHD_NO;
+      r->discarded = n;
+      r->body_coming = 1; /* it is flowing (100 Continue or not): written on the socket */
+      return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large",
+                     "Request body too large", detail, NULL, NULL, NULL);
     }
     if (r->len + n + 1 > r->cap) {
       size_t cap = r->cap ? r->cap : 16384;
@@ -1655,15 +1779,15 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
     memcpy(r->body + r->len, upload_data, n);
     r->len += n;
     r->body[r->len] = 0;
+    scan_body(r);
+    if (s->cfg.max_json_values > 0 && r->values > (size_t)s->cfg.max_json_values) {
+      r->body_coming = 1; /* refused while it is still coming: written on the socket */
+      return too_many_values(s, c, r);
+    }
     return MHD_YES;
   }
   guard_set_phase(s->guard, socket_ctx(c), GUARD_RESPONSE);
-  if (r->too_large) {
-    char detail[128];
-    snprintf(detail, sizeof detail, "the body exceeds the limit of %zu bytes", body_limit(s, r));
-    return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "body-too-large", "Request body too large",
-                   detail, NULL, NULL, NULL);
-  }
+  r->body_coming = 0; /* the whole request is in: answers are queued as usual */
   if (!r->prechecked) {
     enum MHD_Result res;
     r->prechecked = 1;
@@ -1673,25 +1797,38 @@ static enum MHD_Result access_handler(void *cls, struct MHD_Connection *c, const
   return dispatch(s, c, r);
 }
 
-/* JSON values in text (commas, containers) counted without building a tree: an upper
- * bound of the cJSON items a parse would allocate (about 64 bytes each). */
-static size_t json_values(const char *t, size_t n) {
-  size_t v = 1;
-  int in_str = 0;
-  for (size_t i = 0; i < n; i++) {
-    char ch = t[i];
-    if (in_str) {
-      if (ch == '\\')
-        i++;
+/* JSON values in the body (commas, containers) counted without building a tree, an upper
+ * bound of the cJSON items a parse would allocate (about 64 bytes each), and its UTF-8
+ * checked: both as the body arrives, chunk by chunk, so that no HTTP thread spends one
+ * long stretch on a whole 4 MiB body (its other connections, health probes among them,
+ * would wait) and a body over the value limit is refused before the rest is read. */
+static void scan_body(req *r) {
+  if (r->values == 0) r->values = 1;
+  for (size_t i = r->scanned; i < r->len; i++) {
+    char ch = r->body[i];
+    if (r->in_str) {
+      if (r->esc)
+        r->esc = 0;
+      else if (ch == '\\')
+        r->esc = 1;
       else if (ch == '"')
-        in_str = 0;
+        r->in_str = 0;
     } else if (ch == '"') {
-      in_str = 1;
+      r->in_str = 1;
     } else if (ch == ',' || ch == '[' || ch == '{') {
-      v++;
+      r->values++;
     }
   }
-  return v;
+  r->scanned = r->len;
+  r->utf8_ok += utf8_valid_prefix(r->body + r->utf8_ok, r->len - r->utf8_ok);
+}
+
+static enum MHD_Result too_many_values(server *s, struct MHD_Connection *c, req *r) {
+  char detail[160];
+  snprintf(detail, sizeof detail, "the body holds %s%zu JSON values; the limit is %ld",
+           r->body_coming ? "over " : "about ", r->values, s->cfg.max_json_values);
+  return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "too-many-values", "Too many JSON values",
+                 detail, NULL, NULL, NULL);
 }
 
 /* A whole body has arrived: it must be UTF-8 and hold at most --max-json-values values;
@@ -1699,7 +1836,7 @@ static size_t json_values(const char *t, size_t n) {
  * bounds the memory of the cJSON trees in flight. */
 #define BIG_BODY_BYTES ((size_t)64 * 1024)
 static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r) {
-  size_t ok = utf8_valid_prefix(r->body, r->len);
+  size_t ok = r->utf8_ok; /* scan_body stopped at the first byte that did not complete */
   if (ok != r->len) {
     api_errors e = {0};
     api_errors_add(&e, "", "the body is not valid UTF-8 at byte %zu (0x%02x)", ok,
@@ -1707,14 +1844,8 @@ static enum MHD_Result dispatch_body(server *s, struct MHD_Connection *c, req *r
     return problem(s, c, r, MHD_HTTP_BAD_REQUEST, "invalid-utf8", "Body is not UTF-8",
                    "JSON text must be UTF-8 (RFC 8259)", &e, "pointer", NULL);
   }
-  size_t values = json_values(r->body, r->len);
-  if (s->cfg.max_json_values > 0 && values > (size_t)s->cfg.max_json_values) {
-    char detail[160];
-    snprintf(detail, sizeof detail, "the body holds about %zu JSON values; the limit is %ld",
-             values, s->cfg.max_json_values);
-    return problem(s, c, r, MHD_HTTP_CONTENT_TOO_LARGE, "too-many-values", "Too many JSON values",
-                   detail, NULL, NULL, NULL);
-  }
+  if (s->cfg.max_json_values > 0 && r->values > (size_t)s->cfg.max_json_values)
+    return too_many_values(s, c, r);
   int big = r->len > BIG_BODY_BYTES;
   if (big && atomic_fetch_add(&s->big_parses, 1) >= s->cfg.max_big_parses) {
     atomic_fetch_sub(&s->big_parses, 1);
