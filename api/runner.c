@@ -240,10 +240,11 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
   run_tap tap = {.sink = sink,
                  .ex = api_extremes_new(ch, sim_run_stats_start(m, &sc->run, d->t)),
                  .safety = api_safety_new(m, ch, &sc->safety)};
-  for (int i = 0; tap.safety && i < m->n_rigid; i++) /* sim/ballonet.h */
-    if (m->rigids[i].bal_on && m->points[m->rigids[i].point].is_aerostat)
+  for (int i = 0; tap.safety && i < m->n_rigid; i++) /* sim/ballonet.h, sim/gas.h */
+    if ((m->rigids[i].bal_on || m->rigids[i].gas_on) && m->points[m->rigids[i].point].is_aerostat)
       api_safety_set_pressure_height(tap.safety, m->rigids[i].point,
-                                     m->rigids[i].bal_pressure_height);
+                                     m->rigids[i].gas_on ? m->rigids[i].gas_pressure_height
+                                                         : m->rigids[i].bal_pressure_height);
   if (!tap.ex || !tap.safety) {
     api_extremes_free(tap.ex);
     api_safety_free(tap.safety);

@@ -130,6 +130,7 @@ static const group groups[] = {
     {"/points/*/body/coefficients", &scn_coef_table},
     {"/points/*/body/attachments/*", &scn_attach_table},
     {"/points/*/body/ballonet", &scn_ballonet_table},
+    {"/points/*/body/gas", &scn_gas_table},
     {"/lines/*", &scn_line_table},
     {"/lines/*/material", &scn_material_table},
     {"/simulation", &sim_table},

@@ -148,8 +148,38 @@ enum {
   B_AIR,
   B_COEF,
   B_BALLONET,
+  B_GAS,
   B_N
 };
+/* "gas" of a streamlined body (sim/gas.h) */
+static void superheat_point(void *user, const cJSON *it, const char *p, int i) {
+  static const api_row rows[2] = {{.type = API_T_NUM, .lo = 0, .hi = 1e7, .unit = "s"},
+                                  {.type = API_T_NUM, .lo = -100, .hi = 100, .unit = "K"}};
+  void **u = user;
+  sim_gas_def *g = u[1];
+  double v[2] = {0, 0};
+  api_fields_vec(u[0], it, p, 2, rows,
+                 "[t_s, K]: a time (s, 0..1e7) and a superheat (K, -100..100)", v);
+  g->series_t_s[i] = v[0];
+  g->series_K[i] = v[1];
+  if (i > 0 && !(v[0] > g->series_t_s[i - 1]))
+    api_errors_add(u[0], p, "times must increase: %g s follows %g s", v[0], g->series_t_s[i - 1]);
+}
+static void superheat_series(api_errors *e, const cJSON *arr, const char *ptr, void *g) {
+  void *u[2] = {e, g};
+  int n =
+      api_fields_array(e, arr, ptr, 0, SIM_GAS_SERIES_MAX, "[t_s, K] points", superheat_point, u);
+  if (n > 0) ((sim_gas_def *)g)->n_series = n;
+}
+static const api_row gas_rows[] = {
+    API_NUM("superheat_K", sim_gas_def, superheat_K, API_HAS_DEF, -100, 100, 0, "K"),
+    /* absent: the constant superheat_K */
+    API_HANDLER("superheat_series", 0, superheat_series),
+    API_NUM("gas_density_stp_kg_m3", sim_gas_def, gas_density_stp_kg_m3, API_HAS_DEF | API_LO_OPEN,
+            0, 1.3, SIM_GAS_HELIUM_STP, "kg/m^3"),
+    API_NUM("purity", sim_gas_def, purity, API_HAS_DEF | API_LO_OPEN, 0, 1, 1, "-"),
+};
+const api_table scn_gas_table = API_TABLE(gas_rows);
 /* "ballonet" of a streamlined body (sim/ballonet.h) */
 static void ballonet_extent(api_errors *e, const cJSON *arr, const char *ptr, void *b) {
   static const api_row r = {.type = API_T_NUM, .lo = 0, .hi = 1000, .unit = "m"};
@@ -202,13 +232,14 @@ static const api_row body_rows[B_N] = {
     API_BOOL("aerodynamics", point_in, r.aerodynamics, API_HAS_DEF, 1),
     API_HANDLER("coefficients", 0, coefficients),
     API_CHILD("ballonet", 0, point_in, r.ballonet, scn_ballonet_table),
+    API_CHILD("gas", 0, point_in, r.gas, scn_gas_table),
 };
 const api_table scn_body_table = API_TABLE(body_rows);
 /* the sphere-only and streamlined-only keys of a body */
 static const int body_sphere_keys[] = {B_D, B_DRAG, B_CD, B_AREA, B_ADDED};
 static const int body_stream_keys[] = {
-    B_HULL, B_AERO, B_FINS,  B_INERTIA, B_CG,   B_ATTACH,      B_PSI,         B_THETA,   B_PHI,
-    B_YAW,  B_TRIM, B_AMASS, B_AIR,     B_COEF, B_HARNESS_PTS, B_HARNESS_CDA, B_BALLONET};
+    B_HULL, B_AERO, B_FINS,  B_INERTIA, B_CG,   B_ATTACH,      B_PSI,         B_THETA,    B_PHI,
+    B_YAW,  B_TRIM, B_AMASS, B_AIR,     B_COEF, B_HARNESS_PTS, B_HARNESS_CDA, B_BALLONET, B_GAS};
 
 /* one harness attachment point of a streamlined body (sim_attach_def) */
 enum { AT_NAME, AT_POS, AT_N };
@@ -265,6 +296,14 @@ static void parse_streamlined(scn_ctx *c, const char *ptr, const cJSON **bf, poi
                      "%s is for a sphere body; a streamlined body (type "
                      "\"streamlined\") has a hull instead",
                      body_rows[body_sphere_keys[k]].key);
+  if (bf[B_GAS] && cJSON_IsObject(bf[B_GAS])) {
+    r->gas.enabled = 1;
+    if (bf[B_SCALE]) {
+      api_pointer_key(p, ptr, "gas");
+      api_errors_add(c->errs, p,
+                     "the lift follows the gas: lift_scales_with_density does not apply");
+    }
+  }
   if (bf[B_BALLONET] && cJSON_IsObject(bf[B_BALLONET])) {
     const sim_ballonet_def *b = &r->ballonet;
     const int has_f = cJSON_GetObjectItemCaseSensitive(bf[B_BALLONET], "air_fraction") != NULL,

@@ -61,7 +61,7 @@ int scn_points(scn_ctx *c, const cJSON *arr, api_scenario *s);
 /* an array [x, y, z] of a position (m) at ptr into pos */
 void scn_position(scn_ctx *c, const cJSON *arr, const char *ptr, double pos[3]);
 extern const api_table scn_point_table, scn_body_table, scn_aero_table, scn_attach_table,
-    scn_ballonet_table;
+    scn_ballonet_table, scn_gas_table;
 
 /* ---- scenario_coef.c ---- */
 /* "coefficients" of a streamlined body at ptr into t (sim_coef_table, sim/rigid.h) */

@@ -532,6 +532,8 @@ int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err)
   int next_free = number_nodes(def, &z, m, slave0);
   build_elements(def, m, slave0, next_free);
   rc = lump_masses(def, &z, m, slave0, scratch, err);
+  for (int i = 0; !rc && i < m->n_rigid; i++)
+    m->n_gas += m->rigids[i].gas_on;
   for (int i = 0; !rc && i < m->n_rigid; i++) /* the ballonets' states after the bodies' */
     if (m->rigids[i].bal_on) {
       m->rigids[i].bal_y = m->n_state;

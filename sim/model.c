@@ -151,6 +151,8 @@ void sim_data_rewind(const sim_model *m, sim_data *d) {
     q[4] = q[5] = q[6] = 0.0;
   }
   if (m->n_state > 6 * nf + 7 * m->n_rigid) sim_ballonet_set_equilibrium(m, d->y);
+  for (int i = 0; m->n_gas && i < m->n_rigid; i++)
+    d->gas_mass[i] = m->rigids[i].gas_mass0;
 }
 
 static int set_line_length(const sim_model *m, sim_data *d, int line, double length_m,

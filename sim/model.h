@@ -212,6 +212,7 @@ typedef struct sim_model {
   double dt_stable;     /* estimated largest stable RK4 step (s) */
   int stiffest_element; /* element that sets dt_stable */
   /* breaks (sim/break.h) */
+  int n_gas;             /* rigid bodies whose lift follows their gas (sim/gas.h) */
   int breakable;         /* 1 when a line has a breaking load or a scheduled break */
   int ground;            /* 1: free nodes below z = 0 meet the ground (breakable models) */
   double *elem_break;    /* breaking load of each element's line (N), 0 = none (n_elements) */
@@ -256,6 +257,8 @@ typedef struct sim_data {
                            of its 6x6 mass matrix about O (36, SI), then the lumped line masses
                            at O and at its attachment points it was computed for (kg);
                            recomputed by sim_rigid_derivative when one changes (NAN: not yet) */
+  double *gas_mass;     /* per rigid body: the mass of its lifting gas, less what vented (kg)
+                           (sim/gas.h; unused without a gas) */
   double *bal_minv;     /* per rigid body: its ballonet's cache (SIM_BALLONET_CACHE each,
                            sim/rigid.h): the inverse coupled mass matrix and its line masses */
   double *rigid_out;    /* per rigid body: psi theta phi alpha beta (rad), airspeed (m/s)
@@ -331,6 +334,7 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(double, line_mass_length, m->n_lines)                                                          \
   X(double, rigid_minv, SIM_RIGID_CACHE * m->n_rigid)                                              \
   X(double, bal_minv, SIM_BALLONET_CACHE * m->n_rigid)                                             \
+  X(double, gas_mass, m->n_rigid)                                                                  \
   X(sim_element, elements, m->n_elements)                                                          \
   X(double, node_mass, m->n_nodes)                                                                 \
   X(double, inv_mass, m->n_free)                                                                   \

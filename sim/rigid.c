@@ -22,6 +22,7 @@ sim_rigid_def sim_default_rigid_def(void) {
   r.added_mass = 1;
   r.aerodynamics = 1;
   r.ballonet = sim_default_ballonet_def();
+  r.gas = sim_default_gas_def();
   return r;
 }
 
@@ -138,6 +139,50 @@ static int build_ballonet(const sim_model *m, const sim_point_def *p, const sim_
   r->bal_a7[48] = ms;
   r->bal_pressure_height =
       sim_ballonet_pressure_height(&m->atmosphere, p->pos_m[2] + m->atmosphere.site_altitude_m, f);
+  return 0;
+}
+
+/* The lifting gas of body r (sim/gas.h): its mass from lift_N at the start, the pressure
+ * height. Nothing when the definition has no gas. */
+static int build_gas(const sim_model *m, const sim_point_def *p, const sim_rigid_def *def,
+                     sim_rigid *r, sim_error *err, const char *where) {
+  const sim_gas_def *g = &def->gas;
+  if (!g->enabled) return 0;
+  if (!(g->purity > 0.0 && g->purity <= 1.0) || !(g->gas_density_stp_kg_m3 > 0.0) ||
+      !isfinite(g->gas_density_stp_kg_m3) || !isfinite(g->superheat_K) || g->n_series < 0 ||
+      g->n_series > SIM_GAS_SERIES_MAX)
+    return bad(err, "gas: purity in (0, 1], a positive gas density, a finite superheat");
+  for (int i = 0; i < g->n_series; i++)
+    if (!isfinite(g->series_t_s[i]) || !isfinite(g->series_K[i]) ||
+        (i && !(g->series_t_s[i] > g->series_t_s[i - 1])))
+      return bad(err, "gas: the superheat series' times must increase");
+  if (p->lift_scales_with_density)
+    return bad(err, "gas: the lift follows the gas; lift_scales_with_density does not apply");
+  r->gas_on = 1;
+  r->gas = *g;
+  r->gas_ratio = g->purity * g->gas_density_stp_kg_m3 * SIM_ISA_R_J_KGK * 273.15 / SIM_ISA_P0_PA +
+                 (1.0 - g->purity);
+  r->gas_volume = r->hull.volume_m3;
+  const double z0 = p->pos_m[2] + m->atmosphere.site_altitude_m;
+  const double ta = sim_atmosphere_temperature(&m->atmosphere, z0), s0 = sim_gas_superheat(g, 0.0);
+  const double rg = r->rho0 * ta / (ta + s0) * r->gas_ratio;
+  const double vg = r->lift / (m->gravity * (r->rho0 - rg));
+  if (!(rg < r->rho0) || !(vg > 0.0) || !(vg <= r->gas_volume))
+    return bad(err,
+               "gas: lift_N %.6g N needs %.6g m^3 of gas at the initial height, the hull holds "
+               "%.6g m^3",
+               r->lift, vg, r->gas_volume);
+  r->gas_mass0 = rg * vg;
+  double lo = z0, hi = SIM_ISA_CEILING_M;
+  for (int it = 0; it < 80; it++) { /* where rho_g(h) V = m_g */
+    double mid = 0.5 * (lo + hi), t = sim_atmosphere_temperature(&m->atmosphere, mid);
+    double rgh = sim_atmosphere_density(&m->atmosphere, mid) * t / (t + s0) * r->gas_ratio;
+    if (rgh * r->gas_volume > r->gas_mass0)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  r->gas_pressure_height = 0.5 * (lo + hi);
   return 0;
 }
 
@@ -261,7 +306,8 @@ int sim_rigid_build(const sim_model *m, int point, const sim_rigid_def *def, sim
   double psi = def->euler0_rad[0];
   if (def->yaw_into_wind) psi = atan2(-m->wind_dir[1], -m->wind_dir[0]);
   sim_quat_from_euler(psi, def->euler0_rad[1], def->euler0_rad[2], r->q0);
-  return build_ballonet(m, p, def, r, err, where);
+  rc = build_ballonet(m, p, def, r, err, where);
+  return rc ? rc : build_gas(m, p, def, r, err, where);
 }
 
 /* Index and weight of x in the increasing grid g (n stations), end values held. */
@@ -765,7 +811,11 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
     double rot[9], rho, u[3];
     body_air(m, d, r, q, rot, &rho, u);
     double *fi = d->force + 3 * k; /* lines and lumped line weight at O (inertial) */
-    double lift = r->rho_ref > 0.0 ? r->lift * rho / r->rho_ref : r->lift;
+    double lift = r->gas_on          ? sim_gas_lift(m, r, d->gas_mass[i], rho,
+                                                    d->pos[3 * k + 2] + m->atmosphere.site_altitude_m, d->t,
+                                                    NULL, NULL, NULL)
+                  : r->rho_ref > 0.0 ? r->lift * rho / r->rho_ref
+                                     : r->lift;
     double wt = r->mass * m->gravity;
     /* weight and lift in body axes: R^T e_Z is the third row of R */
     double wb[3] = {-wt * rot[6], -wt * rot[7], -wt * rot[8]};

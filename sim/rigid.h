@@ -48,6 +48,7 @@
 
 #include "sim/aero.h"
 #include "sim/ballonet.h"
+#include "sim/gas.h"
 #include "sim/hull.h"
 #include "sim/model.h"
 #include "sim/quat.h"
@@ -150,6 +151,9 @@ typedef struct sim_rigid_def {
                                        them and clears the model's copy of this pointer) */
   int n_attach;                     /* harness attachment points, 0..SIM_RIGID_MAX_ATTACH */
   sim_attach_def attach[SIM_RIGID_MAX_ATTACH]; /* their names and body positions */
+  sim_gas_def gas;           /* the lifting gas (sim/gas.h): enabled, the lift follows the
+                                ideal-gas law with a superheat and vents above the pressure
+                                height; off (default): lift_N as given */
   sim_ballonet_def ballonet; /* the ballonet air as a moving mass (sim/ballonet.h); its
                                air_fraction and air_mass_kg 0 (default): none, the air rigid */
   double harness_cda_m2;     /* drag area C_d A of a flying harness that is not modelled as lines
@@ -216,6 +220,13 @@ typedef struct sim_rigid {
   double bal_fraction; /* V_air / V_hull (-) */
   double bal_pressure_height; /* the gas fills the hull here (m above sea level) */
   double bal_a7[49];          /* the coupled mass matrix at s = 0 without line masses (SI) */
+  /* the lifting gas (sim/gas.h), when gas_on */
+  int gas_on;                 /* 1: the lift follows the gas */
+  sim_gas_def gas;            /* the copied definition (superheat, series) */
+  double gas_ratio;           /* r = P rho_g0 R_air 273.15 / 101325 + (1 - P) (-) */
+  double gas_volume;          /* the hull's volume (m^3) */
+  double gas_mass0;           /* gas mass at the start, from lift_N (kg) */
+  double gas_pressure_height; /* where the gas fills the hull at superheat(0) (m ASL) */
 } sim_rigid;
 
 /* Per-run cache of body i at d->rigid_minv + SIM_RIGID_CACHE i (recomputed by

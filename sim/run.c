@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "sim/break.h"
+#include "sim/gas.h"
 #include "sim/rigid.h"
 #include "sim/stepguard.h"
 
@@ -25,7 +26,7 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
   for (int l = 0; l < m->n_lines; l++)
     n += 3 * (m->lines[l].n_elements - 1) + (m->line_breakable[l] != 0);
   for (int r = 0; r < m->n_rigid; r++)
-    n += m->rigids[r].bal_on;
+    n += m->rigids[r].bal_on + 3 * m->rigids[r].gas_on;
   size_t nx = (size_t)(n_extra ? n_extra : 1), nr = (size_t)(m->n_rigid ? m->n_rigid : 1);
   sim_channels *c =
       calloc(1, sizeof *c + sizeof(sim_channel) * (size_t)(n ? n : 1) + sizeof(double) * (nx + nr));
@@ -134,6 +135,17 @@ sim_channels *sim_channels_create_extra(const sim_model *m, int n_extra, const c
     ch->index = r;
     ch->comp = 0;
   }
+  static const char *const gnames[3] = {"lift", "superheat", "ballonet_fill"};
+  static const char *const gunits[3] = {"N", "K", "-"};
+  for (int r = 0; r < m->n_rigid; r++)
+    for (int j = 0; m->rigids[r].gas_on && j < 3; j++) {
+      sim_channel *ch = &c->ch[k++];
+      snprintf(ch->name, sizeof ch->name, "%s.%s", m->points[m->rigids[r].point].name, gnames[j]);
+      ch->unit = gunits[j];
+      ch->kind = SIM_CH_GAS;
+      ch->index = r;
+      ch->comp = j;
+    }
   for (int i = 0; i < n_extra; i++, k++) {
     sim_channel *ch = &c->ch[k];
     snprintf(ch->name, sizeof ch->name, "%s", names[i]);
@@ -185,6 +197,16 @@ void sim_channels_eval(const sim_model *m, const sim_data *d, const sim_channels
     case SIM_CH_BALLONET:
       row[k] = d->y[m->rigids[ch->index].bal_y];
       break;
+    case SIM_CH_GAS: {
+      const sim_rigid *r = &m->rigids[ch->index];
+      const double z = d->y[3 * r->node + 2];
+      double rho, fill, sh;
+      sim_model_air(m, z, &rho, NULL, NULL);
+      double lift = sim_gas_lift(m, r, d->gas_mass[ch->index], rho,
+                                 z + m->atmosphere.site_altitude_m, d->t, &fill, NULL, &sh);
+      row[k] = ch->comp == 0 ? lift : ch->comp == 1 ? sh : fill;
+      break;
+    }
     case SIM_CH_KIND_COUNT:
       row[k] = 0.0;
       break;
@@ -378,6 +400,7 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
         goto out;
       }
       if (m->breakable) rep->breaks += sim_break_check(m, d, dt); /* sim/break.h */
+      if (m->n_gas) sim_gas_vent(m, d);                           /* sim/gas.h */
     }
     int sample = step % every == 0 || step == nsteps;
     if (sample || step % cfg->check_every == 0) {

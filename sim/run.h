@@ -32,6 +32,8 @@ typedef enum {
                           intact (-) (sim/break.h); index = line */
   SIM_CH_BALLONET,     /* the ballonet air's displacement s along the body x axis from its
                           level position (m) (sim/ballonet.h); index = rigid body */
+  SIM_CH_GAS,          /* a body's gas (sim/gas.h): comp 0 gross lift (N), 1 superheat (K),
+                          2 ballonet fill (-); index = rigid body */
   SIM_CH_KIND_COUNT
 } sim_channel_kind;
 
@@ -59,10 +61,11 @@ typedef struct sim_channels {
  * (N, k = 1 from end a), so that a picture drawn from a recorded row shows the tensions
  * the simulator computed (winch-paid-out lengths and damping included), then for every line
  * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact), then for every
- * body with a ballonet "<point>.ballonet_x" (m, sim/ballonet.h). psi is unwrapped from
- * sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its statistics mean
- * something; this assumes less than pi of turn between two samples. One allocation; free with
- * sim_channels_free. */
+ * body with a ballonet "<point>.ballonet_x" (m, sim/ballonet.h), then for every body with a
+ * gas "<point>.lift" (N), "<point>.superheat" (K), "<point>.ballonet_fill" (-) (sim/gas.h). psi is
+ * unwrapped from sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its
+ * statistics mean something; this assumes less than pi of turn between two samples. One allocation;
+ * free with sim_channels_free. */
 sim_channels *sim_channels_create(const sim_model *m);
 /* The same plus n_extra SIM_CH_EXTRA channels appended at the end, named names[i] with
  * units[i] (copied; units must be static strings). */

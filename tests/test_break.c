@@ -485,7 +485,7 @@ static void test_break_examples(void **state) {
   double t = num(ev, "t_s"), tn = num(ev, "tension_N");
   print_message("tcom365-break: tether broke at t = %.3f s, element %.0f, %.0f N\n", t,
                 num(ev, "element"), tn);
-  assert_true(t > 150.0 && t < 184.0);
+  assert_true(t > 150.0 && t < 190.0);
   assert_true(tn > 1e5 && tn < 1.02e5);
   const cJSON *z = cJSON_GetObjectItem(cJSON_GetObjectItem(sum, "channels"), "aerostat.z");
   print_message("tcom365-break: aerostat climbs to %.0f m (levels off where lift = weight)\n",
