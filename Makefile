@@ -21,10 +21,12 @@ PKGS     := libcjson:libcjson-dev cmocka:libcmocka-dev libmicrohttpd:libmicrohtt
             libpng:libpng-dev freetype2:libfreetype-dev lapacke:liblapacke-dev \
             nettle:nettle-dev zlib:zlib1g-dev libpq:libpq-dev
 # Files that must exist (path:Debian package). PostgreSQL's server: the tests start one
-# (tests/pgtest.c); python3-yaml: the deploy lint (tools/lint_deploy.py).
+# (tests/pgtest.c); python3-yaml: the deploy lint (tools/lint_deploy.py); node and npm: the
+# OpenAPI checks (tests/test_openapi.c).
 FILES    := /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf:fonts-dejavu-core \
             /usr/lib/postgresql/15/bin/initdb:postgresql \
-            /usr/lib/python3/dist-packages/yaml/__init__.py:python3-yaml
+            /usr/lib/python3/dist-packages/yaml/__init__.py:python3-yaml \
+            /usr/bin/node:nodejs /usr/bin/npm:npm
 PKG_NAMES := $(foreach p,$(PKGS),$(word 1,$(subst :, ,$(p))))
 
 WARN     := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
@@ -66,6 +68,7 @@ TEST_SRC   := $(wildcard tests/test_*.c)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
+.PHONY: npm-tools
 .PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
@@ -108,9 +111,19 @@ $(BUILD)/tests/%: $(BUILD)/tests/%.o $(BUILD)/tests/support.o $(BUILD)/tests/mod
                   $(BUILD)/tests/http_client.o $(BUILD)/tests/pgtest.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
-test: deps
+test: deps npm-tools
 	@$(MAKE) --no-print-directory $(TEST_BIN) $(BIN)
 	@sh tests/run.sh $(BUILD) $(TEST_BIN)
+
+# The OpenAPI checks' tools (tests/test_openapi.c): npm packages pinned by tests/package.json
+# and tests/package-lock.json, installed into tests/node_modules by npm ci when the lock file
+# is newer. Under CI a failed install fails the build; elsewhere the test says it skipped.
+NPM_STAMP := tests/node_modules/.package-lock.json
+npm-tools:
+	@if [ ! -f $(NPM_STAMP) ] || [ tests/package-lock.json -nt $(NPM_STAMP) ]; then \
+	  echo "npm ci (tests/package-lock.json)"; \
+	  (cd tests && npm ci --no-audit --no-fund --loglevel=error) || [ -z "$$CI" ]; \
+	fi
 
 asan:
 	@$(MAKE) --no-print-directory SANITIZER=address,undefined test

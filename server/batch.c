@@ -181,8 +181,12 @@ static int submit_run(batch_mgr *m, active *a, const api_batch_plan_info *plan, 
   r.state = RUN_QUEUED;
   r.created_s = jobs_now();
   r.scenario = text;
+  char labels[96]; /* GET /v1/runs?label=batch:<id> lists the batch's runs */
+  snprintf(labels, sizeof labels, "{\"batch\":\"%.32s\"}", a->id);
+  r.labels = labels;
   /* below interactive runs; the feeder bounds its own in-flight count */
   int rc = jobs_submit_at(m->jobs, &r, POOL_PRIO_BATCH, JOBS_UNBOUNDED);
+  r.labels = NULL;
   free(text);
   if (rc == JOBS_FULL || rc == JOBS_STOPPING) return 0;
   if (rc != STORE_OK && rc != STORE_CONFLICT) return -1;

@@ -20,6 +20,7 @@
 #include <cjson/cJSON.h>
 
 #include "api/runner.h"
+#include "api/traj_index.h"
 #include "api/scenario.h"
 #include "api/trajectory.h"
 #include "server/log.h"
@@ -189,11 +190,22 @@ static int publish_tok(jobs *j, const char *id, const char *type, cJSON *data, l
   return rc;
 }
 
+/* One log line per run transition: "run <id> <from> -> <to>", the error's code and where
+ * for a failure. */
+static void log_transition(const char *id, run_state from, run_state to, const cJSON *error) {
+  const cJSON *code = cJSON_GetObjectItemCaseSensitive(error, "code");
+  const cJSON *where = cJSON_GetObjectItemCaseSensitive(error, "where");
+  SRV_LOG(INFO, "run %s %s -> %s%s%s%s%s", id, run_state_names[from], run_state_names[to],
+          cJSON_IsString(code) ? " code=" : "", cJSON_IsString(code) ? code->valuestring : "",
+          cJSON_IsString(where) ? " where=" : "", cJSON_IsString(where) ? where->valuestring : "");
+}
+
 static int transition_tok(jobs *j, const char *id, run_state from, run_state to, const char *result,
                           cJSON *error, const char *ev_type, cJSON *ev, long long token) {
   char *e = error ? cJSON_PrintUnformatted(error) : NULL;
   char *t = json_text(ev);
   int rc = store_transition_fenced(j->st, id, from, to, jobs_now(), result, e, ev_type, t, token);
+  if (rc == STORE_OK) log_transition(id, from, to, error);
   if (rc == STORE_FENCED && token > 0) {
     SRV_LOG(WARN, "run %s: lease lost (token %lld): another replica has it; '%s' not recorded", id,
             token, ev_type ? ev_type : "?");
@@ -249,6 +261,7 @@ static int retry_deferred(jobs *j) {
     next = d->next;
     int rc = store_transition_fenced(j->st, d->id, RUN_RUNNING, d->to, jobs_now(), d->result,
                                      d->error, d->ev_type, d->ev, d->token);
+    if (rc == STORE_OK) log_transition(d->id, RUN_RUNNING, d->to, NULL);
     if (rc == STORE_FENCED)
       SRV_LOG(WARN, "run %s: lease lost while its end waited for the store; not recorded", d->id);
     if (rc == STORE_EIO) {
@@ -526,6 +539,7 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
   /* cancel and shutdown reach the initial statics/relaxation and the inverse statics */
   sc->relax.cancel = (sim_cancel){.stop = ctx_stop, .user = &c};
   sc->control.inverse.statics.relax.cancel = sc->relax.cancel;
+  api_traj_index_remove(path); /* the file starts again */
   c.traj = fopen(path, "w");
   if (!c.traj) {
     char msg[2600];
@@ -592,11 +606,14 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
   } else if (rc == 0) {
     cJSON *warnings = cJSON_GetObjectItemCaseSensitive(summary, "warnings");
     cJSON *wi;
-    cJSON_ArrayForEach(wi, warnings) {
-      if (!cJSON_IsString(wi)) continue;
-      cJSON *o = cJSON_CreateObject();
-      cJSON_AddStringToObject(o, "message", wi->valuestring);
-      publish_tok(j, id, "warning", o, rt->token);
+    cJSON_ArrayForEach(wi,
+                       warnings) { /* {code, message, line, t_first_s, count} as in the result */
+      cJSON *o = cJSON_IsObject(wi) ? cJSON_Duplicate(wi, 1) : cJSON_CreateObject();
+      if (cJSON_IsString(wi)) cJSON_AddStringToObject(o, "message", wi->valuestring);
+      if (cJSON_GetObjectItemCaseSensitive(o, "message"))
+        publish_tok(j, id, "warning", o, rt->token);
+      else
+        cJSON_Delete(o);
     }
     char *result = cJSON_PrintUnformatted(summary);
     cJSON_Delete(summary);
@@ -1087,6 +1104,7 @@ int jobs_submit_at(jobs *j, const store_run *r, int priority, unsigned flags) {
     rp.priority = priority;
     rc = store_insert(j->st, &rp, "queued", t);
     free(t);
+    if (rc == STORE_OK) SRV_LOG(INFO, "run %s queued name=%s", r->id, r->name);
     if (rc == STORE_EIO) {
       pthread_mutex_unlock(&j->mu);
       store_failed(j, "a new run", NULL);

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/checks.h"
 #include "api/design.h"
 #include "api/exit_codes.h"
 #include "api/file.h"
@@ -18,7 +19,9 @@
 #include "api/stability.h"
 #include "api/trajectory.h"
 #include "server/batch_cli.h"
+#include "server/limits.h"
 #include "server/render_cli.h"
+#include "server/report_files.h"
 #include "server/serve.h"
 
 static const char *const exit_help = AT_EXIT_HELP;
@@ -112,8 +115,21 @@ static int cmd_validate(int argc, char **argv) {
   printf("%s: valid: %d points, %d lines, %ld nodes, %.0f steps of %g s with %s\n", argv[1],
          sc->system.n_points, sc->system.n_lines, sc->total_nodes, sc->total_steps, sc->run.dt_s,
          sc->run.integrator->name);
+  double rows, per_row;
+  server_output_size(sc, &rows, &per_row);
+  printf("%s: output: %.0f rows x %.0f values, about %.1f MB\n", argv[1], rows, per_row,
+         rows * per_row * SERVER_BYTES_PER_VALUE / 1048576.0);
+  cJSON *w = cJSON_CreateArray();
+  rc = api_scenario_warnings(sc, rows, per_row, SERVER_BYTES_PER_VALUE, w);
   api_scenario_free(sc);
-  return 0;
+  const cJSON *it;
+  cJSON_ArrayForEach(it, w) {
+    printf("%s: warning: %s: %s\n", argv[1], cJSON_GetObjectItem(it, "code")->valuestring,
+           cJSON_GetObjectItem(it, "message")->valuestring);
+  }
+  cJSON_Delete(w);
+  if (rc) fprintf(stderr, "%s: the model could not be built for the checks\n", argv[1]);
+  return rc ? EXIT_INTERNAL : 0;
 }
 
 /* Prints the errors of a request the way load() does. */
@@ -216,22 +232,27 @@ static int write_text(const char *dst, const char *text, size_t len) {
 }
 
 static int cmd_run(int argc, char **argv) {
-  const char *path = NULL, *out = "out";
+  const char *path = NULL, *out = "out", *report = NULL;
   int quiet = 0;
   for (int i = 1; i < argc; i++) {
     if (strcmp(argv[i], "--help") == 0) {
-      printf("usage: aerotether run SCENARIO.json [--out DIR] [--quiet]\n"
+      printf("usage: aerotether run SCENARIO.json [--out DIR] [--report FILE.html] [--quiet]\n"
              "Simulates the scenario and writes DIR/summary.json (statistics of every channel),\n"
              "DIR/trajectory.csv (t_s, point positions, line end tensions, node positions,\n"
              "element tensions, controller channels) and DIR/scenario.json (the input, for\n"
              "`aerotether render --from DIR`).\n"
-             "DIR defaults to ./out. A progress bar is drawn on stderr when it is a terminal.\n%s",
+             "DIR defaults to ./out. A progress bar is drawn on stderr when it is a terminal.\n"
+             "--report FILE writes the run's report: one self-contained printable HTML page\n"
+             "(provenance, key figures, warnings, the four views, the main time histories, the\n"
+             "scenario), the page GET /v1/runs/{id}/report serves.\n%s",
              exit_help);
       return 0;
     } else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
       out = argv[++i];
     } else if (strcmp(argv[i], "--quiet") == 0) {
       quiet = 1;
+    } else if (strcmp(argv[i], "--report") == 0 && i + 1 < argc) {
+      report = argv[++i];
     } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
       fprintf(stderr, "aerotether run: unknown option %s (see --help)\n", argv[i]);
       return EXIT_USAGE;
@@ -303,6 +324,16 @@ static int cmd_run(int argc, char **argv) {
     return EXIT_IO;
   }
   if (!quiet) fprintf(stderr, "wrote %s and %s\n", sum_path, csv_path);
+  if (report) {
+    char msg[400] = "";
+    int rrc = report_write_from_dir(out, report, msg, sizeof msg);
+    if (rrc) {
+      fprintf(stderr, "aerotether run: report: %s\n", msg);
+      return EXIT_IO;
+    }
+    if (msg[0]) fprintf(stderr, "aerotether run: report: %s\n", msg);
+    if (!quiet) fprintf(stderr, "wrote %s\n", report);
+  }
   return 0;
 }
 

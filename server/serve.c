@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/traj_index.h"
 #include "server/analysis.h"
 #include "server/batch_http.h"
 #include "server/http.h"
@@ -47,6 +48,7 @@ static void forget_runs(server *s, char (*ids)[STORE_ID_LEN], int n) {
     char path[4200];
     snprintf(path, sizeof path, "%s/runs/%s.csv", s->data_dir, ids[i]);
     unlink(path);
+    api_traj_index_remove(path);
     rhttp_cache_forget(s->render, ids[i]);
   }
 }
