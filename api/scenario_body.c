@@ -147,8 +147,63 @@ enum {
   B_AMASS,
   B_AIR,
   B_COEF,
+  B_BALLONET,
+  B_GAS,
   B_N
 };
+/* "gas" of a streamlined body (sim/gas.h) */
+static void superheat_point(void *user, const cJSON *it, const char *p, int i) {
+  static const api_row rows[2] = {{.type = API_T_NUM, .lo = 0, .hi = 1e7, .unit = "s"},
+                                  {.type = API_T_NUM, .lo = -100, .hi = 100, .unit = "K"}};
+  void **u = user;
+  sim_gas_def *g = u[1];
+  double v[2] = {0, 0};
+  api_fields_vec(u[0], it, p, 2, rows,
+                 "[t_s, K]: a time (s, 0..1e7) and a superheat (K, -100..100)", v);
+  g->series_t_s[i] = v[0];
+  g->series_K[i] = v[1];
+  if (i > 0 && !(v[0] > g->series_t_s[i - 1]))
+    api_errors_add(u[0], p, "times must increase: %g s follows %g s", v[0], g->series_t_s[i - 1]);
+}
+static void superheat_series(api_errors *e, const cJSON *arr, const char *ptr, void *g) {
+  void *u[2] = {e, g};
+  int n =
+      api_fields_array(e, arr, ptr, 0, SIM_GAS_SERIES_MAX, "[t_s, K] points", superheat_point, u);
+  if (n > 0) ((sim_gas_def *)g)->n_series = n;
+}
+static const api_row gas_rows[] = {
+    API_NUM("superheat_K", sim_gas_def, superheat_K, API_HAS_DEF, -100, 100, 0, "K"),
+    /* absent: the constant superheat_K */
+    API_HANDLER("superheat_series", 0, superheat_series),
+    API_NUM("gas_density_stp_kg_m3", sim_gas_def, gas_density_stp_kg_m3, API_HAS_DEF | API_LO_OPEN,
+            0, 1.3, SIM_GAS_HELIUM_STP, "kg/m^3"),
+    API_NUM("purity", sim_gas_def, purity, API_HAS_DEF | API_LO_OPEN, 0, 1, 1, "-"),
+};
+const api_table scn_gas_table = API_TABLE(gas_rows);
+/* "ballonet" of a streamlined body (sim/ballonet.h) */
+static void ballonet_extent(api_errors *e, const cJSON *arr, const char *ptr, void *b) {
+  static const api_row r = {.type = API_T_NUM, .lo = 0, .hi = 1000, .unit = "m"};
+  const api_row rows[2] = {r, r};
+  api_fields_vec(e, arr, ptr, 2, rows,
+                 "an array of 2 numbers [fore, aft], stations from the nose (m), each >= 0 and "
+                 "<= 1000",
+                 ((sim_ballonet_def *)b)->extent_m);
+}
+enum { BL_FRAC, BL_MASS, BL_GAS, BL_FREQ, BL_SPRING, BL_DAMP, BL_EXT, BL_N };
+static const api_row ballonet_rows[BL_N] = {
+    /* exactly one of the air volume fraction and the air mass */
+    API_NUM("air_fraction", sim_ballonet_def, air_fraction, API_LO_OPEN, 0, 0.9, 0, "-"),
+    API_NUM("air_mass_kg", sim_ballonet_def, air_mass_kg, API_LO_OPEN, 0, 1e6, 0, "kg"),
+    API_NUM("gas_density_ratio", sim_ballonet_def, gas_density_ratio, API_HAS_DEF | API_HI_OPEN, 0,
+            1, SIM_HELIUM_AIR_RATIO, "-"),
+    /* at most one of the frequency and the spring; neither: k = m_s g / BM (the geometry) */
+    API_NUM("frequency_hz", sim_ballonet_def, frequency_hz, API_LO_OPEN, 0, 10, 0, "Hz"),
+    API_NUM("spring_N_m", sim_ballonet_def, spring_N_m, API_LO_OPEN, 0, 1e9, 0, "N/m"),
+    API_NUM("damping_ratio", sim_ballonet_def, damping_ratio, API_HAS_DEF, 0, 10, 0.1, "-"),
+    /* absent: the middle half of the hull; checked against the hull by sim_model_create */
+    API_HANDLER("extent_m", 0, ballonet_extent),
+};
+const api_table scn_ballonet_table = API_TABLE(ballonet_rows);
 static const api_row body_rows[B_N] = {
     API_NUM("diameter_m", point_in, p.diameter_m, API_LO_OPEN, 0, 1000, 0, "m"),
     API_ENUM("drag", point_in, p.drag, 0, sim_drag_model_names, SIM_DRAG_MODEL_COUNT,
@@ -176,13 +231,15 @@ static const api_row body_rows[B_N] = {
     API_BOOL("added_mass", point_in, r.added_mass, API_HAS_DEF, 1),
     API_BOOL("aerodynamics", point_in, r.aerodynamics, API_HAS_DEF, 1),
     API_HANDLER("coefficients", 0, coefficients),
+    API_CHILD("ballonet", 0, point_in, r.ballonet, scn_ballonet_table),
+    API_CHILD("gas", 0, point_in, r.gas, scn_gas_table),
 };
 const api_table scn_body_table = API_TABLE(body_rows);
 /* the sphere-only and streamlined-only keys of a body */
 static const int body_sphere_keys[] = {B_D, B_DRAG, B_CD, B_AREA, B_ADDED};
 static const int body_stream_keys[] = {
-    B_HULL, B_AERO, B_FINS, B_INERTIA, B_CG,  B_ATTACH, B_PSI,         B_THETA,
-    B_PHI,  B_YAW,  B_TRIM, B_AMASS,   B_AIR, B_COEF,   B_HARNESS_PTS, B_HARNESS_CDA};
+    B_HULL, B_AERO, B_FINS,  B_INERTIA, B_CG,   B_ATTACH,      B_PSI,         B_THETA,    B_PHI,
+    B_YAW,  B_TRIM, B_AMASS, B_AIR,     B_COEF, B_HARNESS_PTS, B_HARNESS_CDA, B_BALLONET, B_GAS};
 
 /* one harness attachment point of a streamlined body (sim_attach_def) */
 enum { AT_NAME, AT_POS, AT_N };
@@ -239,6 +296,25 @@ static void parse_streamlined(scn_ctx *c, const char *ptr, const cJSON **bf, poi
                      "%s is for a sphere body; a streamlined body (type "
                      "\"streamlined\") has a hull instead",
                      body_rows[body_sphere_keys[k]].key);
+  if (bf[B_GAS] && cJSON_IsObject(bf[B_GAS])) {
+    r->gas.enabled = 1;
+    if (bf[B_SCALE]) {
+      api_pointer_key(p, ptr, "gas");
+      api_errors_add(c->errs, p,
+                     "the lift follows the gas: lift_scales_with_density does not apply");
+    }
+  }
+  if (bf[B_BALLONET] && cJSON_IsObject(bf[B_BALLONET])) {
+    const sim_ballonet_def *b = &r->ballonet;
+    const int has_f = cJSON_GetObjectItemCaseSensitive(bf[B_BALLONET], "air_fraction") != NULL,
+              has_m = cJSON_GetObjectItemCaseSensitive(bf[B_BALLONET], "air_mass_kg") != NULL;
+    api_pointer_key(p, ptr, "ballonet");
+    if (has_f == has_m)
+      api_errors_add(c->errs, p, "give exactly one of air_fraction (-) and air_mass_kg (kg); %s",
+                     has_f ? "both are given" : "neither is given");
+    if (b->frequency_hz > 0.0 && b->spring_N_m > 0.0)
+      api_errors_add(c->errs, p, "give at most one of frequency_hz (Hz) and spring_N_m (N/m)");
+  }
   if (!bf[B_HULL]) {
     api_pointer_key(p, ptr, "hull");
     api_errors_add(c->errs, p, "is required for a streamlined body");

@@ -30,6 +30,10 @@ typedef enum {
                           it (N); index = element */
   SIM_CH_LINE_BROKEN,  /* the broken element of a line that can break, 1 from end a, 0 while
                           intact (-) (sim/break.h); index = line */
+  SIM_CH_BALLONET,     /* the ballonet air's displacement s along the body x axis from its
+                          level position (m) (sim/ballonet.h); index = rigid body */
+  SIM_CH_GAS,          /* a body's gas (sim/gas.h): comp 0 gross lift (N), 1 superheat (K),
+                          2 ballonet fill (-); index = rigid body */
   SIM_CH_KIND_COUNT
 } sim_channel_kind;
 
@@ -56,10 +60,12 @@ typedef struct sim_channels {
  * "<point>.airspeed" (m/s), then the axial force of every element "<line>.e<k>.tension"
  * (N, k = 1 from end a), so that a picture drawn from a recorded row shows the tensions
  * the simulator computed (winch-paid-out lengths and damping included), then for every line
- * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact). psi is unwrapped from
- * sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its statistics mean
- * something; this assumes less than pi of turn between two samples. One allocation; free with
- * sim_channels_free. */
+ * that can break (sim/break.h) "<line>.broken_element" (-, 0 while intact), then for every
+ * body with a ballonet "<point>.ballonet_x" (m, sim/ballonet.h), then for every body with a
+ * gas "<point>.lift" (N), "<point>.superheat" (K), "<point>.ballonet_fill" (-) (sim/gas.h). psi is
+ * unwrapped from sample to sample (continuous: a body that turns 360 deg reads 2 pi more), so its
+ * statistics mean something; this assumes less than pi of turn between two samples. One allocation;
+ * free with sim_channels_free. */
 sim_channels *sim_channels_create(const sim_model *m);
 /* The same plus n_extra SIM_CH_EXTRA channels appended at the end, named names[i] with
  * units[i] (copied; units must be static strings). */
