@@ -213,6 +213,8 @@ static const char *const migrations[] = {
      * lease runs out) */
     "ALTER TABLE batches ADD COLUMN feeder TEXT,"
     " ADD COLUMN feeder_until DOUBLE PRECISION NOT NULL DEFAULT 0;",
+    /* 5: a run's labels (a JSON object as text) and note (issue 19; SQLite's migration 3) */
+    "ALTER TABLE runs ADD COLUMN labels TEXT, ADD COLUMN note TEXT;",
 };
 #define N_MIGRATIONS ((int)(sizeof migrations / sizeof migrations[0]))
 
@@ -299,8 +301,9 @@ static void pg_close(store *base) {
 
 #define RUN_COLS                                                                                   \
   "seq, id, state, name, hash, COALESCE(idem_key, ''), created, started, finished, fraction, "     \
-  "sim_t, attempts, cancel_requested, error, priority, replica, lease_token, lease_expires"
-#define RUN_NCOLS 18
+  "sim_t, attempts, cancel_requested, error, priority, replica, lease_token, lease_expires, "      \
+  "labels, note"
+#define RUN_NCOLS 20
 
 static void read_run(const PGresult *r, int row, store_run *o, int full) {
   memset(o, 0, sizeof *o);
@@ -323,6 +326,8 @@ static void read_run(const PGresult *r, int row, store_run *o, int full) {
   copy_val(r, row, 15, o->replica, sizeof o->replica);
   o->lease_token = lng(r, row, 16);
   o->lease_expires_s = dbl(r, row, 17);
+  o->labels = dup_val(r, row, 18);
+  o->note = dup_val(r, row, 19);
   if (full) {
     o->scenario = dup_val(r, row, RUN_NCOLS);
     o->result = dup_val(r, row, RUN_NCOLS + 1);
@@ -347,16 +352,18 @@ static int pg_insert(store *base, const store_run *r, const char *ev_type, const
                      prio,
                      ev_type,
                      ev_type ? (ev_data ? ev_data : "{}") : NULL,
-                     now};
+                     now,
+                     r->labels && strcmp(r->labels, "{}") != 0 ? r->labels : NULL,
+                     r->note && r->note[0] ? r->note : NULL};
   char code[6];
   PGresult *res = run_sql(
       s, 0,
       "WITH r AS (INSERT INTO runs(id, state, name, hash, idem_key, created, scenario, priority,"
-      "  ev_seq) VALUES($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $9::text IS NULL THEN 0 ELSE 1"
-      "  END) RETURNING id)"
+      "  ev_seq, labels, note) VALUES($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $9::text IS NULL"
+      "  THEN 0 ELSE 1 END, $12, $13) RETURNING id)"
       " INSERT INTO events(run_id, seq, type, data, created)"
       "  SELECT id, 1, $9, $10, $11 FROM r WHERE $9::text IS NOT NULL",
-      11, v, NULL, NULL, code);
+      13, v, NULL, NULL, code);
   if (!res) return strcmp(code, "23505") == 0 ? STORE_CONFLICT : STORE_EIO;
   PQclear(res);
   return STORE_OK;
@@ -502,6 +509,28 @@ static int pg_set_progress(store *base, const char *id, double fraction, double 
   fmt_d(t, sizeof t, sim_t_s);
   const char *v[] = {id, f, t};
   return update_run(P(base), "UPDATE runs SET fraction = $2, sim_t = $3 WHERE id = $1", 3, v);
+}
+
+/* Labels and note, compare-and-set on the stored labels (store.h). */
+static int pg_set_meta(store *base, const char *id, const char *old_labels, const char *labels,
+                       const char *note) {
+  pg_store *s = P(base);
+  const char *v[] = {id, labels && strcmp(labels, "{}") != 0 ? labels : NULL, note, old_labels};
+  PGresult *r = q(s, 0,
+                  "UPDATE runs SET labels = $2,"
+                  " note = CASE WHEN $3::text IS NULL THEN note WHEN $3 = '' THEN NULL ELSE $3 END"
+                  " WHERE id = $1 AND COALESCE(labels, '{}') = COALESCE($4, '{}') RETURNING 1",
+                  4, v);
+  if (!r) return STORE_EIO;
+  int n = PQntuples(r);
+  PQclear(r);
+  if (n > 0) return STORE_OK;
+  const char *w[] = {id};
+  r = q(s, Q_READ, "SELECT 1 FROM runs WHERE id = $1", 1, w);
+  if (!r) return STORE_EIO;
+  n = PQntuples(r);
+  PQclear(r);
+  return n > 0 ? STORE_CONFLICT : STORE_NOTFOUND;
 }
 
 static int pg_set_cancel_requested(store *base, const char *id) {
@@ -968,4 +997,5 @@ const store_type store_pg_type = {
     .batch_run_put = pg_batch_run_put,
     .batch_runs = pg_batch_runs,
     .batch_lease = pg_batch_lease,
+    .set_meta = pg_set_meta,
 };

@@ -247,6 +247,35 @@ static void test_names(void **state) {
   assert_ptr_equal(store_type_for_location("postgresql://h:5433/db"), &store_pg_type);
 }
 
+/* Labels and note (issue 19): stored at insert, read back by get and list, replaced by
+ * set_meta compare-and-set on the stored labels (a stale expectation is a conflict). */
+static void test_labels_and_note(void **state) {
+  fx *f = *state;
+  store_run r = make_run("m1", NULL);
+  r.labels = (char *)(uintptr_t) "{\"study\":\"grid\"}";
+  r.note = (char *)(uintptr_t) "first";
+  assert_int_equal(store_insert(f->st, &r, "queued", NULL), STORE_OK);
+  store_run g;
+  assert_int_equal(store_get(f->st, "m1", 0, &g), STORE_OK);
+  assert_string_equal(g.labels, "{\"study\":\"grid\"}");
+  assert_string_equal(g.note, "first");
+  store_run_clear(&g);
+  assert_int_equal(store_set_meta(f->st, "m1", "{\"study\":\"grid\"}", "{\"study\":\"mc\"}", NULL),
+                   STORE_OK);
+  assert_int_equal(store_set_meta(f->st, "m1", "{\"study\":\"grid\"}", "{}", NULL),
+                   STORE_CONFLICT); /* the labels changed since */
+  assert_int_equal(store_set_meta(f->st, "nope", NULL, "{}", NULL), STORE_NOTFOUND);
+  assert_int_equal(store_get(f->st, "m1", 0, &g), STORE_OK);
+  assert_string_equal(g.labels, "{\"study\":\"mc\"}");
+  assert_string_equal(g.note, "first"); /* NULL note: unchanged */
+  store_run_clear(&g);
+  assert_int_equal(store_set_meta(f->st, "m1", "{\"study\":\"mc\"}", "{}", ""), STORE_OK);
+  assert_int_equal(store_get(f->st, "m1", 0, &g), STORE_OK);
+  assert_null(g.labels); /* none stored */
+  assert_null(g.note);   /* "" clears it */
+  store_run_clear(&g);
+}
+
 /* Both backends record their applied schema versions in schema_migrations; opening again
  * applies nothing twice. */
 static void test_migrations_recorded(void **state) {
@@ -600,11 +629,17 @@ static void test_batches(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      BOTH(test_insert_get_conflict),      BOTH(test_transitions_and_events),
-      BOTH(test_list_pages_counts),        BOTH(test_survives_reopen),
-      BOTH(test_migrations_recorded),      BOTH(test_batches),
-      BOTH(test_claim_lease_fencing),      PG_ONLY(test_claim_order_and_concurrency),
-      PG_ONLY(test_expired_lease_reclaim), PG_ONLY(test_chunks),
+      BOTH(test_insert_get_conflict),
+      BOTH(test_transitions_and_events),
+      BOTH(test_list_pages_counts),
+      BOTH(test_survives_reopen),
+      BOTH(test_migrations_recorded),
+      BOTH(test_batches),
+      BOTH(test_labels_and_note),
+      BOTH(test_claim_lease_fencing),
+      PG_ONLY(test_claim_order_and_concurrency),
+      PG_ONLY(test_expired_lease_reclaim),
+      PG_ONLY(test_chunks),
       cmocka_unit_test(test_names),
   };
   return cmocka_run_group_tests(tests, group_pg, group_pg_end);
