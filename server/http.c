@@ -1226,10 +1226,6 @@ static enum MHD_Result h_scenario(server *s, struct MHD_Connection *c, req *r) {
  * lane with the connection suspended, then the page (and the archive). */
 static void download_name(const char *name, const char *id, const char *ext, char *out, size_t len);
 
-static void report_resume(void *arg) {
-  MHD_resume_connection(arg);
-}
-
 static ssize_t zip_cb(void *cls, uint64_t pos, char *buf, size_t max) {
   (void)pos;
   ssize_t n = zipw_read(cls, buf, max);
@@ -1290,7 +1286,7 @@ static enum MHD_Result report_start(server *s, struct MHD_Connection *c, req *r,
                           .finished = finished[0] ? finished : NULL,
                           .csv_path = csv};
   int ready = 0;
-  r->rep = report_job_start(s->render, &info, bundle, report_resume, c, &ready);
+  r->rep = report_job_start(s->render, &info, bundle, resume_request, c, &ready);
   free(rjt);
   store_run_clear(&run);
   if (!r->rep) return internal_error(s, c, r, "out of memory");

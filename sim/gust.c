@@ -820,14 +820,22 @@ typedef struct gust_point {
   float wl;          /* weight of the upper level */
 } gust_point;
 
-__attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
-                                                           gust_point *q) {
-  double s = (p[2] - g->z0) * g->inv_dz;
+/* The height row below z (the next is r0 + ROW) and the weight of the next, z clamped to
+ * the table. */
+__attribute__((always_inline)) static inline const double *height_row(const sim_gust *g, double z,
+                                                                      double *w) {
+  double s = (z - g->z0) * g->inv_dz;
   if (!(s > 0.0)) s = 0.0; /* also catches NaN */
   if (s > g->smax) s = g->smax;
   int i = (int)s;
-  double w = s - i;
-  const double *r0 = g->rows + ROW * (size_t)i, *r1 = r0 + ROW;
+  *w = s - i;
+  return g->rows + ROW * (size_t)i;
+}
+
+__attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
+                                                           gust_point *q) {
+  double w;
+  const double *r0 = height_row(g, p[2], &w), *r1 = r0 + ROW;
   q->xp = p[0] * g->dir[0] + p[1] * g->dir[1];
   q->c = r0[R_C] + w * (r1[R_C] - r0[R_C]);
   q->su = r0[R_SU] + w * (r1[R_SU] - r0[R_SU]);
@@ -979,10 +987,8 @@ static void cache_fill(const sim_gust *g, double *c, const double *p, double t0,
   c[P_POS + 2] = p[2];
   field_at(g, &q, t0, c + P_G0);
   field_at(g, &q, t1, c + P_G1);
-  double s = (p[2] - g->z0) * g->inv_dz;
-  if (!(s > 0.0)) s = 0.0;
-  if (s > g->smax) s = g->smax;
-  const double *r0 = g->rows + ROW * (size_t)(int)s;
+  double w;
+  const double *r0 = height_row(g, p[2], &w);
   c[P_DCDZ] = (r0[ROW + R_C] - r0[R_C]) * g->inv_dz;
   c[P_XP] = q.xp;
   c[P_C] = q.c;
