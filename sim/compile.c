@@ -251,6 +251,9 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     double *elem_break = sim_carve_take(&c, sizeof(double) * n1(z->n_elem));
     int *line_breakable = sim_carve_take(&c, sizeof(int) * n1(def->n_lines));
     sim_event_def *events = sim_carve_take(&c, sizeof(sim_event_def) * n1(def->n_events));
+    int *hub_of = sim_carve_take(&c, sizeof(int) * (size_t)z->n_free);
+    int *hub_node = sim_carve_take(&c, sizeof(int) * (size_t)z->n_free);
+    int *line_hub = sim_carve_take(&c, sizeof(int) * 2 * n1(def->n_lines));
     if (pass == 0) {
       c.base = calloc(1, c.off + 64);
       if (!c.base) return NULL;
@@ -275,6 +278,9 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     m->elem_break = elem_break;
     m->line_breakable = line_breakable;
     m->events = events;
+    m->hub_of = hub_of;
+    m->hub_node = hub_node;
+    m->line_hub = line_hub;
     *slave0 = s0;
     *rdefs = rd;
   }
@@ -512,6 +518,25 @@ static void stable_step(sim_model *m, double *ksum) {
   }
 }
 
+/* The linearly implicit integrator's structure (sim/implicit.h): every free point is a hub,
+ * numbered in node order; each line end's hub is that of its node's carrier (an attachment
+ * point's body node O), -1 for a fixed end. */
+static void hub_structure(sim_model *m) {
+  m->n_hubs = 0;
+  for (int n = 0; n < m->n_free; n++) {
+    m->hub_of[n] = -1;
+    if (m->node_line[n] >= 0) continue;
+    m->hub_node[m->n_hubs] = n;
+    m->hub_of[n] = m->n_hubs++;
+  }
+  for (int l = 0; l < m->n_lines; l++) {
+    const sim_element *e0 = &m->elements[m->line_elem0[l]];
+    int ca = sim_node_carrier(m, e0->a), cb = sim_node_carrier(m, e0[m->lines[l].n_elements - 1].b);
+    m->line_hub[2 * l] = ca >= 0 ? m->hub_of[ca] : -1;
+    m->line_hub[2 * l + 1] = cb >= 0 ? m->hub_of[cb] : -1;
+  }
+}
+
 int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err) {
   *out = NULL;
   int rc = validate(def, err); /* phase 1 */
@@ -532,6 +557,7 @@ int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err)
   int next_free = number_nodes(def, &z, m, slave0);
   build_elements(def, m, slave0, next_free);
   rc = lump_masses(def, &z, m, slave0, scratch, err);
+  if (!rc) hub_structure(m);
   for (int i = 0; !rc && i < m->n_rigid; i++)
     m->n_gas += m->rigids[i].gas_on;
   for (int i = 0; !rc && i < m->n_rigid; i++) /* the ballonets' states after the bodies' */

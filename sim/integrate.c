@@ -2,6 +2,8 @@
 
 #include <string.h>
 
+#include "sim/implicit.h"
+
 /* The stage updates are elementwise (no reassociation): the AVX2 clone (chosen at load time
  * when the CPU has it) gives the same numbers as the default one. */
 #if defined(__x86_64__) && !defined(SIM_NO_AVX2)
@@ -58,8 +60,11 @@ const sim_integrator_type sim_integrator_euler = {"euler", 1, 1, 0.0, step_euler
 const sim_integrator_type sim_integrator_semi_implicit_euler = {"semi_implicit_euler", 1, 1, 0.8,
                                                                 step_semi_implicit_euler};
 
+const sim_integrator_type sim_integrator_ros2 = {"ros2", 2, 2, 0.0, sim_implicit_step_ros2};
+
 const sim_integrator_type *const sim_integrators[] = {&sim_integrator_rk4, &sim_integrator_euler,
-                                                      &sim_integrator_semi_implicit_euler, NULL};
+                                                      &sim_integrator_semi_implicit_euler,
+                                                      &sim_integrator_ros2, NULL};
 
 const sim_integrator_type *sim_integrator_find(const char *name) {
   for (int i = 0; sim_integrators[i]; i++)

@@ -8,6 +8,9 @@
  *                       unstable for undamped oscillation at any dt: use with care)
  *   semi_implicit_euler velocities first, then positions with the new velocities
  *                       (symplectic, 1st order, one evaluation per step)
+ *   ros2                linearly implicit 2nd-order Rosenbrock (W-) method, the tethers'
+ *                       elasticity implicit (sim/implicit.h): steps far above the explicit
+ *                       methods' limit; two evaluations and one factorisation per step
  */
 #ifndef SIM_INTEGRATE_H
 #define SIM_INTEGRATE_H
@@ -25,6 +28,7 @@ typedef struct sim_integrator_type {
 extern const sim_integrator_type sim_integrator_rk4;
 extern const sim_integrator_type sim_integrator_euler;
 extern const sim_integrator_type sim_integrator_semi_implicit_euler;
+extern const sim_integrator_type sim_integrator_ros2; /* sim/implicit.h */
 
 /* NULL-terminated list of all integrators. */
 extern const sim_integrator_type *const sim_integrators[];

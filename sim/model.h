@@ -219,6 +219,12 @@ typedef struct sim_model {
   int *line_breakable;   /* 1 when line l can break (load or schedule) (n_lines) */
   int n_events;          /* scheduled breaks */
   sim_event_def *events; /* n_events, in time order */
+  /* the linearly implicit integrator's structure (sim/implicit.h) */
+  int n_hubs;    /* free points: the nodes where lines meet, solved densely (-) */
+  int *hub_of;   /* hub index of each free node, -1 for a line's interior node (n_free) */
+  int *hub_node; /* free node of each hub (n_hubs; allocated n_free) */
+  int *line_hub; /* hub index of each line's ends a, b (the carrier of an attachment point), -1
+                    for a fixed end (2 n_lines) */
 } sim_model;
 
 /* Mutable per-run data; one allocation sized from the model. */
@@ -282,7 +288,19 @@ typedef struct sim_data {
   sim_break_record *breaks; /* the breaks in time order (n_breaks of n_lines) */
   int n_breaks;             /* breaks so far */
   int next_event;           /* the next scheduled break of m->events */
+  /* the linearly implicit integrator's factors (sim/implicit.h), rebuilt every step */
+  double *imp_el;   /* per element SIM_IMP_EL: unit vector q (3), EA/l_u - N/l, N/l (N/m),
+                       then the matrix block's alpha, beta (kg) */
+  double *imp_node; /* per free node SIM_IMP_NODE: D^-1 (1/kg), U, V (-) (9 each), the
+                       eliminated right-hand side (kg m/s^2) (3) */
+  double *imp_hub;  /* the hubs' dense matrix (3 n_hubs)^2 (kg), right-hand side and solution
+                       (3 n_hubs each) */
 } sim_data;
+
+/* Sizes of the implicit integrator's arrays (doubles): per element, per free node, hubs. */
+#define SIM_IMP_EL      8
+#define SIM_IMP_NODE    30
+#define SIM_IMP_HUB(nh) (9 * (nh) * (nh) + 6 * (nh))
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */
 int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err);
@@ -367,7 +385,10 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(double, el_f, 8 * SIM_PAD4(m->n_elements))                                                     \
   X(int, elem_broken, m->n_elements)                                                               \
   X(int, line_broken, m->n_lines)                                                                  \
-  X(sim_break_record, breaks, m->n_lines)
+  X(sim_break_record, breaks, m->n_lines)                                                          \
+  X(double, imp_el, SIM_IMP_EL * m->n_elements)                                                    \
+  X(double, imp_node, SIM_IMP_NODE * m->n_free)                                                    \
+  X(double, imp_hub, SIM_IMP_HUB(m->n_hubs))
 /* The scalar members of sim_data: X(type, member). */
 #define SIM_DATA_SCALARS(X)                                                                        \
   X(double, t) X(int, steady_air) X(int, n_slack) X(int, n_breaks) X(int, next_event)

@@ -389,7 +389,10 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
         rc = hooks->before_step(hooks->actuator, m, d, dt, err);
         if (rc) goto out;
       }
-      cfg->integrator->step(m, d, dt);
+      if (cfg->integrator->step(m, d, dt)) { /* ros2: the matrix lost positive definiteness */
+        rc = diverged(m, d, cfg, err);
+        goto out;
+      }
       d->t = t0 + step * dt; /* no drift from repeated addition */
       rep->steps++;
       double sum = 0.0;

@@ -43,6 +43,11 @@ static void test_rk4_fourth_order(void **state) {
   check_order(&sim_integrator_rk4, 0.02, 3.8, 4.2);
 }
 
+static void test_ros2_second_order(void **state) {
+  (void)state;
+  check_order(&sim_integrator_ros2, 0.005, 1.8, 2.2);
+}
+
 static void test_euler_first_order(void **state) {
   (void)state;
   check_order(&sim_integrator_euler, 0.002, 0.9, 1.1);
@@ -66,6 +71,7 @@ int main(void) {
       cmocka_unit_test(test_rk4_fourth_order),
       cmocka_unit_test(test_euler_first_order),
       cmocka_unit_test(test_semi_implicit_euler_first_order),
+      cmocka_unit_test(test_ros2_second_order),
       cmocka_unit_test(test_find_by_name),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,0 +1,45 @@
+/* sim/implicit.h - the linearly implicit integrator "ros2": tether elasticity implicit, the
+ * rest explicit, one block-tridiagonal solve per line and a small dense one for the hubs.
+ *
+ * DESIGN (docs/model.md §25)
+ * ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999, SIAM J. Sci. Comput. 20(4)), a two-stage
+ * Rosenbrock method with gamma = 1 + 1/sqrt(2):
+ *   W k1 = f(t, y)
+ *   W k2 = f(t + h, y + h k1) - 2 k1
+ *   y(t + h) = y + 3/2 h k1 + 1/2 h k2,        W = I - gamma h A
+ * It is second order for ANY matrix A (a W-method), and L-stable when A is the Jacobian.
+ * A here holds the part of the Jacobian that makes the tethers stiff: for every taut element,
+ * d(force)/d(position) = -K_e and d(force)/d(velocity) = -C_e with
+ *   K_e = EA/l_u q q^T + N/l (I - q q^T)   (material and geometric stiffness, N/m)
+ *   C_e = C_v q q^T                         (internal damping, N s/m)
+ * acting on the relative motion of its ends. Everything else (air loads, the rigid bodies'
+ * rotation, ballonets, gas) is left to the explicit part (A = 0 there). A line end at a rigid
+ * body's attachment point moves, in A, with the body's node O (its rotation is left out).
+ * With x' = v, M v' = F the solve reduces to the velocities:
+ *   (M + gamma h C + (gamma h)^2 K) k_v = M r_v - gamma h K r_x,   k_x = r_x + gamma h k_v
+ * (M: each free node's mass, 1/inv_mass). Along a line the matrix is block tridiagonal; its
+ * interior nodes are eliminated end a to end b onto the two end hubs (the free points), whose
+ * 3 n_hubs x 3 n_hubs system is then solved by dense Cholesky, and the interior nodes are
+ * found back. The factors are rebuilt every step from the state at its start (in d->imp_*),
+ * O(elements) + O(n_hubs^3), no allocation.
+ */
+#ifndef SIM_IMPLICIT_H
+#define SIM_IMPLICIT_H
+
+#include "sim/model.h"
+
+#define SIM_ROS2_GAMMA 1.7071067811865475 /* 1 + 1/sqrt(2) (-) */
+
+/* One ROS2 step of dt (s): advances d->t and d->y. Returns 0, or SIM_EDIVERGED when the
+ * matrix is not positive definite (a non-finite state). */
+int sim_implicit_step_ros2(const sim_model *m, sim_data *d, double dt);
+
+/* Builds the factors of W for step h (s) at the data's last evaluation (d->pos, tensions,
+ * strains, masses). Returns 0 or SIM_EDIVERGED (not positive definite). */
+int sim_implicit_factor(const sim_model *m, sim_data *d, double h);
+
+/* Solves W k = r in place for one stage vector (n_state), with the factors of the last
+ * sim_implicit_factor: k_v, k_x of the free nodes as above, the other entries k = r. */
+void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r);
+
+#endif
