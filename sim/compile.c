@@ -253,7 +253,10 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     sim_event_def *events = sim_carve_take(&c, sizeof(sim_event_def) * n1(def->n_events));
     int *hub_of = sim_carve_take(&c, sizeof(int) * (size_t)z->n_free);
     int *hub_node = sim_carve_take(&c, sizeof(int) * (size_t)z->n_free);
+    int *hub_rigid = sim_carve_take(&c, sizeof(int) * (size_t)z->n_free);
+    int *hub_off = sim_carve_take(&c, sizeof(int) * ((size_t)z->n_free + 1));
     int *line_hub = sim_carve_take(&c, sizeof(int) * 2 * n1(def->n_lines));
+    int *line_att = sim_carve_take(&c, sizeof(int) * 2 * n1(def->n_lines));
     if (pass == 0) {
       c.base = calloc(1, c.off + 64);
       if (!c.base) return NULL;
@@ -280,6 +283,9 @@ static sim_model *allocate(const sim_system_def *def, const sizes *z, int **slav
     m->events = events;
     m->hub_of = hub_of;
     m->hub_node = hub_node;
+    m->hub_rigid = hub_rigid;
+    m->hub_off = hub_off;
+    m->line_att = line_att;
     m->line_hub = line_hub;
     *slave0 = s0;
     *rdefs = rd;
@@ -519,21 +525,32 @@ static void stable_step(sim_model *m, double *ksum) {
 }
 
 /* The linearly implicit integrator's structure (sim/implicit.h): every free point is a hub,
- * numbered in node order; each line end's hub is that of its node's carrier (an attachment
- * point's body node O), -1 for a fixed end. */
+ * numbered in node order, with 3 unknowns (6 for a rigid body); each line end's hub is that of
+ * its node's carrier (an attachment point's body node O), -1 for a fixed end. */
 static void hub_structure(sim_model *m) {
   m->n_hubs = 0;
+  m->hub_off[0] = 0;
   for (int n = 0; n < m->n_free; n++) {
     m->hub_of[n] = -1;
     if (m->node_line[n] >= 0) continue;
-    m->hub_node[m->n_hubs] = n;
-    m->hub_of[n] = m->n_hubs++;
+    int h = m->n_hubs++, r = -1;
+    for (int i = 0; i < m->n_rigid; i++)
+      if (m->rigids[i].node == n) r = i;
+    m->hub_node[h] = n;
+    m->hub_rigid[h] = r;
+    m->hub_off[h + 1] = m->hub_off[h] + (r >= 0 ? 6 : 3);
+    m->hub_of[n] = h;
   }
   for (int l = 0; l < m->n_lines; l++) {
     const sim_element *e0 = &m->elements[m->line_elem0[l]];
-    int ca = sim_node_carrier(m, e0->a), cb = sim_node_carrier(m, e0[m->lines[l].n_elements - 1].b);
-    m->line_hub[2 * l] = ca >= 0 ? m->hub_of[ca] : -1;
-    m->line_hub[2 * l + 1] = cb >= 0 ? m->hub_of[cb] : -1;
+    const int ends[2] = {e0->a, e0[m->lines[l].n_elements - 1].b};
+    for (int j = 0; j < 2; j++) {
+      int c = sim_node_carrier(m, ends[j]), h = c >= 0 ? m->hub_of[c] : -1;
+      m->line_hub[2 * l + j] = h;
+      m->line_att[2 * l + j] = -1;
+      if (h >= 0 && m->hub_rigid[h] >= 0 && ends[j] != c)
+        m->line_att[2 * l + j] = ends[j] - m->rigids[m->hub_rigid[h]].attach_node0;
+    }
   }
 }
 

@@ -5,6 +5,8 @@
 #include <string.h>
 
 #include "sim/break.h"
+#include "sim/quat.h"
+#include "sim/rigid.h"
 #include "sim/system.h"
 
 /* 3x3 matrices, row major. */
@@ -12,12 +14,6 @@ static void m3_mul(const double *a, const double *b, double *c) { /* c = a b */
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
       c[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
-}
-
-static void m3_tmul(const double *a, const double *b, double *c) { /* c = a^T b */
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++)
-      c[3 * i + j] = a[i] * b[j] + a[3 + i] * b[3 + j] + a[6 + i] * b[6 + j];
 }
 
 /* Inverse of a symmetric positive definite 3x3 matrix (its adjugate over the determinant);
@@ -48,11 +44,32 @@ static void el_block(const double *e, double *g) {
       g[3 * i + j] = al * e[i] * e[j] + (i == j ? be : 0.0);
 }
 
-/* S block (i, j) += s B, S of order n (hubs). */
-static void hub_add(double *S, int n, int i, int j, const double *b, double s) {
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++)
-      S[(3 * i + r) * n + 3 * j + c] += s * b[3 * r + c];
+/* Small dense products, row major: C (r x c) = A (r x k) B (k x c); C = A^T B with A k x r. */
+static void mul(const double *a, const double *b, double *c, int r, int k, int n) {
+  for (int i = 0; i < r; i++)
+    for (int j = 0; j < n; j++) {
+      double t = 0.0;
+      for (int l = 0; l < k; l++)
+        t += a[i * k + l] * b[l * n + j];
+      c[i * n + j] = t;
+    }
+}
+
+static void tmul(const double *a, const double *b, double *c, int r, int k, int n) {
+  for (int i = 0; i < r; i++)
+    for (int j = 0; j < n; j++) {
+      double t = 0.0;
+      for (int l = 0; l < k; l++)
+        t += a[l * r + i] * b[l * n + j];
+      c[i * n + j] = t;
+    }
+}
+
+/* S block at unknowns (i0, j0) += s B (r x c), S of order n. */
+static void hub_add(double *S, int n, int i0, int j0, const double *b, int r, int c, double s) {
+  for (int i = 0; i < r; i++)
+    for (int j = 0; j < c; j++)
+      S[(i0 + i) * n + j0 + j] += s * b[i * c + j];
 }
 
 /* Dense Cholesky of the hubs' matrix in place (lower triangle); 0 when not positive definite. */
@@ -89,9 +106,79 @@ static void cholesky_solve(const double *L, int n, const double *b, double *x) {
   }
 }
 
+/* Where the hubs' arrays are in d->imp_hub. */
+typedef struct hubs {
+  int n;       /* unknowns (-) */
+  double *S;   /* matrix, then its Cholesky factor (n x n) */
+  double *b;   /* right-hand side (n) */
+  double *x;   /* solution (n); the hubs' r_x while the right-hand side is built */
+  double *rot; /* rotation matrix of each hub (9 each; rigid bodies only) */
+} hubs;
+
+static hubs hubs_of(const sim_model *m, sim_data *d) {
+  hubs h;
+  h.n = m->hub_off[m->n_hubs];
+  h.S = d->imp_hub;
+  h.b = h.S + (size_t)h.n * (size_t)h.n;
+  h.x = h.b + h.n;
+  h.rot = h.x + h.n;
+  return h;
+}
+
+/* T (3 x dof) of line l's end j on hub h: the end's displacement T u_h from the hub's unknowns,
+ * [I] for a point mass, [I, -[rho]x] for a rigid body (rho = R r_k the attachment point's offset
+ * from O, inertial; 0 at O). Returns dof. */
+static int end_map(const sim_model *m, const hubs *H, int l, int j, int h, double *T) {
+  const int r = m->hub_rigid[h], dof = r >= 0 ? 6 : 3;
+  memset(T, 0, sizeof(double) * 3 * (size_t)dof);
+  for (int i = 0; i < 3; i++)
+    T[i * dof + i] = 1.0;
+  const int k = m->line_att[2 * l + j];
+  if (r < 0 || k < 0) return dof;
+  const double *R = H->rot + 9 * h, *rk = m->rigids[r].attach_r[k];
+  double p[3];
+  for (int i = 0; i < 3; i++)
+    p[i] = R[3 * i] * rk[0] + R[3 * i + 1] * rk[1] + R[3 * i + 2] * rk[2];
+  /* -[rho]x */
+  T[0 * 6 + 4] = p[2];
+  T[0 * 6 + 5] = -p[1];
+  T[1 * 6 + 3] = -p[2];
+  T[1 * 6 + 5] = p[0];
+  T[2 * 6 + 3] = p[1];
+  T[2 * 6 + 4] = -p[0];
+  return dof;
+}
+
+/* The hubs' mass blocks: m I for a point, R6 M6 R6^T for a rigid body (its 6x6 mass matrix about
+ * O, body axes, turned to inertial axes; sim/rigid.h), and the rotation matrices. */
+static void hub_masses(const sim_model *m, sim_data *d, const hubs *H) {
+  for (int h = 0; h < m->n_hubs; h++) {
+    const int o = m->hub_off[h], r = m->hub_rigid[h];
+    if (r < 0) {
+      const double mi = 1.0 / d->inv_mass[m->hub_node[h]];
+      for (int i = 0; i < 3; i++)
+        H->S[(o + i) * H->n + o + i] = mi;
+      continue;
+    }
+    const sim_rigid *rb = &m->rigids[r];
+    double *R = H->rot + 9 * h;
+    sim_quat_to_matrix(d->y + rb->y0, R);
+    double R6[36] = {0}, T6[36], M6[36];
+    for (int i = 0; i < 3; i++)
+      for (int j = 0; j < 3; j++)
+        R6[6 * i + j] = R6[6 * (i + 3) + j + 3] = R[3 * i + j];
+    mul(R6, rb->m6, T6, 6, 6, 6);
+    double R6t[36];
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++)
+        R6t[6 * i + j] = R6[6 * j + i];
+    mul(T6, R6t, M6, 6, 6, 6);
+    hub_add(H->S, H->n, o, o, M6, 6, 6, 1.0);
+  }
+}
+
 int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   const double gh = SIM_ROS2_GAMMA * h, gh2 = gh * gh;
-  const int nh = m->n_hubs, n = 3 * nh;
   /* the elements' blocks from the last evaluation */
   for (int k = 0; k < m->n_elements; k++) {
     double *e = d->imp_el + SIM_IMP_EL * k;
@@ -112,34 +199,49 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
     e[5] = gh * el->cv + gh2 * ka;
     e[6] = gh2 * kg;
   }
-  double *S = d->imp_hub;
+  const hubs H = hubs_of(m, d);
+  const int n = H.n;
+  double *S = H.S;
   memset(S, 0, sizeof(double) * (size_t)n * (size_t)n);
-  for (int i = 0; i < nh; i++) {
-    double mi = 1.0 / d->inv_mass[m->hub_node[i]];
-    for (int r = 0; r < 3; r++)
-      S[(3 * i + r) * n + 3 * i + r] = mi;
-  }
-  double G0[9], G1[9], D[9], P[9], E[9], T[9];
+  hub_masses(m, d, &H);
+  double G0[9], G1[9], D[9], P[18], E[18], T[36], Ta[18], Tb[18], GT[18];
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
+    const int da = ha >= 0 ? end_map(m, &H, l, 0, ha, Ta) : 0;
+    const int db = hb >= 0 ? end_map(m, &H, l, 1, hb, Tb) : 0;
+    const int oa = ha >= 0 ? m->hub_off[ha] : 0, ob = hb >= 0 ? m->hub_off[hb] : 0;
     el_block(d->imp_el + SIM_IMP_EL * e0, G0);
     if (ne == 1) {
-      if (ha >= 0) hub_add(S, n, ha, ha, G0, 1.0);
-      if (hb >= 0) hub_add(S, n, hb, hb, G0, 1.0);
+      if (ha >= 0) {
+        mul(G0, Ta, GT, 3, 3, da);
+        tmul(Ta, GT, T, da, 3, da);
+        hub_add(S, n, oa, oa, T, da, da, 1.0);
+      }
+      if (hb >= 0) {
+        mul(G0, Tb, GT, 3, 3, db);
+        tmul(Tb, GT, T, db, 3, db);
+        hub_add(S, n, ob, ob, T, db, db, 1.0);
+      }
       if (ha >= 0 && hb >= 0) {
-        hub_add(S, n, ha, hb, G0, -1.0);
-        hub_add(S, n, hb, ha, G0, -1.0);
+        tmul(Ta, GT, T, da, 3, db); /* GT = G Tb */
+        hub_add(S, n, oa, ob, T, da, db, -1.0);
+        mul(G0, Ta, GT, 3, 3, da);
+        tmul(Tb, GT, T, db, 3, da);
+        hub_add(S, n, ob, oa, T, db, da, -1.0);
       }
       continue;
     }
-    if (ha >= 0) hub_add(S, n, ha, ha, G0, 1.0);
-    /* D = M_1 I + G_0 + G_1, P = -G_0 (the coupling to hub a) */
-    for (int i = 0; i < 9; i++)
-      P[i] = ha >= 0 ? -G0[i] : 0.0;
+    if (ha >= 0) { /* S_aa += Ta^T G Ta; P = -G Ta: the first node's coupling to hub a */
+      mul(G0, Ta, P, 3, 3, da);
+      tmul(Ta, P, T, da, 3, da);
+      hub_add(S, n, oa, oa, T, da, da, 1.0);
+      for (int i = 0; i < 3 * da; i++)
+        P[i] = -P[i];
+    }
     for (int j = 1; j < ne; j++) {
       const int node = d->elements[e0 + j].a;
-      double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 18;
+      double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27;
       el_block(d->imp_el + SIM_IMP_EL * (e0 + j), G1);
       if (j == 1) {
         const double mi = 1.0 / d->inv_mass[node];
@@ -147,22 +249,17 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
           D[i] = G0[i] + G1[i] + (i % 4 == 0 ? mi : 0.0);
       }
       if (!m3_inv_spd(D, Dinv)) return SIM_EDIVERGED;
-      for (int i = 0; i < 9; i++)
-        E[i] = -G1[i];
       const int last = j == ne - 1;
       if (ha >= 0) {
-        m3_mul(Dinv, P, V);
-        m3_tmul(P, V, T);
-        hub_add(S, n, ha, ha, T, -1.0);
-      } else {
-        memset(V, 0, sizeof(double) * 9);
+        mul(Dinv, P, V, 3, 3, da);
+        tmul(P, V, T, da, 3, da);
+        hub_add(S, n, oa, oa, T, da, da, -1.0);
       }
-      if (!last || hb >= 0)
-        m3_mul(Dinv, E, U);
-      else
-        memset(U, 0, sizeof(double) * 9);
       if (!last) {
-        /* the next node: D = M I + G_j + G_j+1 - E U, P = -E V */
+        /* the next node: D = M I + G_j + G_j+1 - E U with E = -G_j, P = -E V */
+        for (int i = 0; i < 9; i++)
+          E[i] = -G1[i];
+        mul(Dinv, E, U, 3, 3, 3);
         const int nn = d->elements[e0 + j + 1].a;
         double G2[9];
         el_block(d->imp_el + SIM_IMP_EL * (e0 + j + 1), G2);
@@ -171,19 +268,25 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
         for (int i = 0; i < 9; i++)
           D[i] = G1[i] + G2[i] - T[i] + (i % 4 == 0 ? mi : 0.0);
         if (ha >= 0) {
-          m3_mul(E, V, T);
-          for (int i = 0; i < 9; i++)
+          mul(E, V, T, 3, 3, da);
+          for (int i = 0; i < 3 * da; i++)
             P[i] = -T[i];
         }
       } else if (hb >= 0) {
-        hub_add(S, n, hb, hb, G1, 1.0);
-        m3_mul(E, U, T);
-        hub_add(S, n, hb, hb, T, -1.0);
+        /* the last node's coupling to hub b, E = -G Tb; S_bb += Tb^T G Tb */
+        mul(G1, Tb, GT, 3, 3, db);
+        tmul(Tb, GT, T, db, 3, db);
+        hub_add(S, n, ob, ob, T, db, db, 1.0);
+        for (int i = 0; i < 3 * db; i++)
+          E[i] = -GT[i];
+        mul(Dinv, E, U, 3, 3, db);
+        tmul(E, U, T, db, 3, db);
+        hub_add(S, n, ob, ob, T, db, db, -1.0);
         if (ha >= 0) {
-          m3_tmul(P, U, T);
-          hub_add(S, n, ha, hb, T, -1.0);
-          m3_mul(E, V, T);
-          hub_add(S, n, hb, ha, T, -1.0);
+          tmul(P, U, T, da, 3, db);
+          hub_add(S, n, oa, ob, T, da, db, -1.0);
+          tmul(E, V, T, db, 3, da);
+          hub_add(S, n, ob, oa, T, db, da, -1.0);
         }
       }
       memcpy(G0, G1, sizeof G0);
@@ -192,56 +295,105 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   return n == 0 || cholesky(S, n) ? 0 : SIM_EDIVERGED;
 }
 
-/* u_rel = x_b - x_a of an element's ends (NULL end: fixed, 0). */
-static inline void rel(const double *xa, const double *xb, double *u) {
-  for (int i = 0; i < 3; i++)
-    u[i] = (xb ? xb[i] : 0.0) - (xa ? xa[i] : 0.0);
-}
-
 void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   const double gh = SIM_ROS2_GAMMA * h;
-  const int nf = m->n_free, nh = m->n_hubs, n = 3 * nh;
+  const int nf = m->n_free;
+  const hubs H = hubs_of(m, d);
   double *rx = r, *rv = r + 3 * nf;
-  double *bh = d->imp_hub + (size_t)n * (size_t)n, *xh = bh + n;
-  /* b = M r_v - gamma h K r_x: interior nodes into their c slots, hubs into bh */
+  double Ta[18], Tb[18], ku[6];
+  /* b = M r_v - gamma h K r_x: interior nodes into their c slots, hubs into H.b; the hubs'
+     r_x (a rigid body's rotation 2 R (q* (x) r_q)_vec, inertial) into H.x */
   for (int i = 0; i < nf; i++) {
+    if (m->hub_of[i] >= 0) continue;
     const double mi = 1.0 / d->inv_mass[i];
-    const int hi = m->hub_of[i];
-    double *b = hi >= 0 ? bh + 3 * hi : d->imp_node + SIM_IMP_NODE * i + 27;
+    double *b = d->imp_node + SIM_IMP_NODE * i + 45;
     b[0] = mi * rv[3 * i];
     b[1] = mi * rv[3 * i + 1];
     b[2] = mi * rv[3 * i + 2];
   }
+  for (int hh = 0; hh < m->n_hubs; hh++) {
+    const int o = m->hub_off[hh], node = m->hub_node[hh], rr = m->hub_rigid[hh];
+    double acc[6];
+    for (int i = 0; i < 3; i++) {
+      H.x[o + i] = rx[3 * node + i];
+      acc[i] = rv[3 * node + i];
+    }
+    if (rr >= 0) {
+      const sim_rigid *rb = &m->rigids[rr];
+      const double *q = d->y + rb->y0, *rq = r + rb->y0, *rw = r + rb->y0 + 4,
+                   *R = H.rot + 9 * hh;
+      /* (q* (x) r_q)_vec = w r_v - r_0 v - v x r_v */
+      double t[3] = {q[0] * rq[1] - rq[0] * q[1] - (q[2] * rq[3] - q[3] * rq[2]),
+                     q[0] * rq[2] - rq[0] * q[2] - (q[3] * rq[1] - q[1] * rq[3]),
+                     q[0] * rq[3] - rq[0] * q[3] - (q[1] * rq[2] - q[2] * rq[1])};
+      for (int i = 0; i < 3; i++) {
+        H.x[o + 3 + i] = 2.0 * (R[3 * i] * t[0] + R[3 * i + 1] * t[1] + R[3 * i + 2] * t[2]);
+        acc[3 + i] = R[3 * i] * rw[0] + R[3 * i + 1] * rw[1] + R[3 * i + 2] * rw[2];
+      }
+    }
+    const int dof = m->hub_off[hh + 1] - o;
+    for (int i = 0; i < dof; i++) { /* the (unfactored) mass block is gone: recompute m v */
+      double t = 0.0;
+      if (rr < 0)
+        t = acc[i] / d->inv_mass[node];
+      else {
+        double R6[36] = {0}, M6[36], T6[36], R6t[36];
+        const double *R = H.rot + 9 * hh;
+        for (int a = 0; a < 3; a++)
+          for (int c = 0; c < 3; c++)
+            R6[6 * a + c] = R6[6 * (a + 3) + c + 3] = R[3 * a + c];
+        for (int a = 0; a < 6; a++)
+          for (int c = 0; c < 6; c++)
+            R6t[6 * a + c] = R6[6 * c + a];
+        mul(R6, m->rigids[rr].m6, T6, 6, 6, 6);
+        mul(T6, R6t, M6, 6, 6, 6);
+        for (int c = 0; c < 6; c++)
+          t += M6[6 * i + c] * acc[c];
+      }
+      H.b[o + i] = t;
+    }
+  }
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
+    const int da = ha >= 0 ? end_map(m, &H, l, 0, ha, Ta) : 0;
+    const int db = hb >= 0 ? end_map(m, &H, l, 1, hb, Tb) : 0;
     for (int j = 0; j < ne; j++) {
       const double *e = d->imp_el + SIM_IMP_EL * (e0 + j);
       if (e[3] == 0.0 && e[4] == 0.0) continue;
       const sim_element *el = &d->elements[e0 + j];
-      const double *xa, *xb;
-      double *ba, *bb;
-      if (j == 0) {
-        xa = ha >= 0 ? rx + 3 * m->hub_node[ha] : NULL;
-        ba = ha >= 0 ? bh + 3 * ha : NULL;
-      } else {
-        xa = rx + 3 * el->a;
-        ba = d->imp_node + SIM_IMP_NODE * el->a + 27;
-      }
-      if (j == ne - 1) {
-        xb = hb >= 0 ? rx + 3 * m->hub_node[hb] : NULL;
-        bb = hb >= 0 ? bh + 3 * hb : NULL;
-      } else {
-        xb = rx + 3 * el->b;
-        bb = d->imp_node + SIM_IMP_NODE * el->b + 27;
-      }
-      double u[3];
-      rel(xa, xb, u);
+      double ua[3] = {0, 0, 0}, ub[3] = {0, 0, 0};
+      if (j > 0)
+        memcpy(ua, rx + 3 * el->a, sizeof ua);
+      else if (ha >= 0)
+        mul(Ta, H.x + m->hub_off[ha], ua, 3, da, 1);
+      if (j < ne - 1)
+        memcpy(ub, rx + 3 * el->b, sizeof ub);
+      else if (hb >= 0)
+        mul(Tb, H.x + m->hub_off[hb], ub, 3, db, 1);
+      const double u[3] = {ub[0] - ua[0], ub[1] - ua[1], ub[2] - ua[2]};
       const double qu = e[0] * u[0] + e[1] * u[1] + e[2] * u[2];
-      for (int i = 0; i < 3; i++) {
-        const double ku = gh * (e[3] * qu * e[i] + e[4] * u[i]);
-        if (ba) ba[i] += ku;
-        if (bb) bb[i] -= ku;
+      for (int i = 0; i < 3; i++)
+        ku[i] = gh * (e[3] * qu * e[i] + e[4] * u[i]);
+      if (j > 0) {
+        double *c = d->imp_node + SIM_IMP_NODE * el->a + 45;
+        for (int i = 0; i < 3; i++)
+          c[i] += ku[i];
+      } else if (ha >= 0) {
+        double t[6];
+        tmul(Ta, ku, t, da, 3, 1);
+        for (int i = 0; i < da; i++)
+          H.b[m->hub_off[ha] + i] += t[i];
+      }
+      if (j < ne - 1) {
+        double *c = d->imp_node + SIM_IMP_NODE * el->b + 45;
+        for (int i = 0; i < 3; i++)
+          c[i] -= ku[i];
+      } else if (hb >= 0) {
+        double t[6];
+        tmul(Tb, ku, t, db, 3, 1);
+        for (int i = 0; i < db; i++)
+          H.b[m->hub_off[hb] + i] -= t[i];
       }
     }
   }
@@ -249,41 +401,75 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
+    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
+    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
     for (int j = 1; j < ne; j++) {
       const double *f = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j].a, *U = f + 9,
-                   *V = f + 18, *c = f + 27;
-      double *cn = j < ne - 1 ? d->imp_node + SIM_IMP_NODE * d->elements[e0 + j + 1].a + 27
-                   : hb >= 0  ? bh + 3 * hb
-                              : NULL;
-      for (int i = 0; i < 3; i++) {
-        if (ha >= 0) bh[3 * ha + i] -= V[i] * c[0] + V[3 + i] * c[1] + V[6 + i] * c[2];
-        if (cn) cn[i] -= U[i] * c[0] + U[3 + i] * c[1] + U[6 + i] * c[2];
+                   *V = f + 27, *c = f + 45;
+      double t[6];
+      if (ha >= 0) {
+        tmul(V, c, t, da, 3, 1);
+        for (int i = 0; i < da; i++)
+          H.b[m->hub_off[ha] + i] -= t[i];
+      }
+      if (j < ne - 1) {
+        double *cn = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j + 1].a + 45;
+        tmul(U, c, t, 3, 3, 1);
+        for (int i = 0; i < 3; i++)
+          cn[i] -= t[i];
+      } else if (hb >= 0) {
+        tmul(U, c, t, db, 3, 1);
+        for (int i = 0; i < db; i++)
+          H.b[m->hub_off[hb] + i] -= t[i];
       }
     }
   }
-  if (n) cholesky_solve(d->imp_hub, n, bh, xh);
-  /* the hubs' velocities, then back along every line */
-  for (int i = 0; i < nh; i++)
-    for (int c = 0; c < 3; c++)
-      rv[3 * m->hub_node[i] + c] = xh[3 * i + c];
+  if (H.n) cholesky_solve(H.S, H.n, H.b, H.x);
+  /* back along every line */
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const double *xa = ha >= 0 ? xh + 3 * ha : NULL;
-    const double *xn = hb >= 0 ? xh + 3 * hb : NULL;
+    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
+    int dn = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
+    const double *xa = ha >= 0 ? H.x + m->hub_off[ha] : NULL;
+    const double *xn = hb >= 0 ? H.x + m->hub_off[hb] : NULL;
     for (int j = ne - 1; j >= 1; j--) {
       const int node = d->elements[e0 + j].a;
-      const double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 18,
-                   *c = f + 27;
-      double *x = rv + 3 * node;
-      for (int i = 0; i < 3; i++) {
-        double t = Dinv[3 * i] * c[0] + Dinv[3 * i + 1] * c[1] + Dinv[3 * i + 2] * c[2];
-        if (xn) t -= U[3 * i] * xn[0] + U[3 * i + 1] * xn[1] + U[3 * i + 2] * xn[2];
-        if (xa) t -= V[3 * i] * xa[0] + V[3 * i + 1] * xa[1] + V[3 * i + 2] * xa[2];
-        x[i] = t;
+      const double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27,
+                   *c = f + 45;
+      double *x = rv + 3 * node, t[3];
+      mul(Dinv, c, x, 3, 3, 1);
+      if (xn) {
+        mul(U, xn, t, 3, dn, 1);
+        for (int i = 0; i < 3; i++)
+          x[i] -= t[i];
+      }
+      if (xa) {
+        mul(V, xa, t, 3, da, 1);
+        for (int i = 0; i < 3; i++)
+          x[i] -= t[i];
       }
       xn = x;
+      dn = 3;
     }
+  }
+  /* the hubs: k_v of O; a rigid body's k_omega = R^T k_theta, k_q = r_q + gamma h Q k_omega */
+  for (int hh = 0; hh < m->n_hubs; hh++) {
+    const int o = m->hub_off[hh], node = m->hub_node[hh], rr = m->hub_rigid[hh];
+    for (int i = 0; i < 3; i++)
+      rv[3 * node + i] = H.x[o + i];
+    if (rr < 0) continue;
+    const sim_rigid *rb = &m->rigids[rr];
+    const double *R = H.rot + 9 * hh, *kt = H.x + o + 3, *q = d->y + rb->y0;
+    double *kq = r + rb->y0, *kw = r + rb->y0 + 4;
+    for (int i = 0; i < 3; i++)
+      kw[i] = R[i] * kt[0] + R[3 + i] * kt[1] + R[6 + i] * kt[2];
+    /* Q k_omega = 1/2 q (x) (0, k_omega) = 1/2 (-v.k, w k + v x k) */
+    const double hq = 0.5 * gh;
+    kq[0] -= hq * (q[1] * kw[0] + q[2] * kw[1] + q[3] * kw[2]);
+    kq[1] += hq * (q[0] * kw[0] + q[2] * kw[2] - q[3] * kw[1]);
+    kq[2] += hq * (q[0] * kw[1] + q[3] * kw[0] - q[1] * kw[2]);
+    kq[3] += hq * (q[0] * kw[2] + q[1] * kw[1] - q[2] * kw[0]);
   }
   for (int i = 0; i < 3 * nf; i++)
     rx[i] += gh * rv[i];

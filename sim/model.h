@@ -223,8 +223,14 @@ typedef struct sim_model {
   int n_hubs;    /* free points: the nodes where lines meet, solved densely (-) */
   int *hub_of;   /* hub index of each free node, -1 for a line's interior node (n_free) */
   int *hub_node; /* free node of each hub (n_hubs; allocated n_free) */
-  int *line_hub; /* hub index of each line's ends a, b (the carrier of an attachment point), -1
-                    for a fixed end (2 n_lines) */
+  int *hub_rigid; /* rigid body of each hub, -1 for a point mass (n_hubs; allocated n_free) */
+  int *hub_off;   /* first unknown of each hub in the hubs' system: 3 per point mass, 6 per
+                     rigid body (translation of O, then its rotation) (n_hubs + 1; allocated
+                     n_free + 1) */
+  int *line_hub;  /* hub index of each line's ends a, b (the carrier of an attachment point), -1
+                     for a fixed end (2 n_lines) */
+  int *line_att;  /* the attachment point (sim_rigid.attach_r index) of each line end on a rigid
+                     body, -1 at the node O or elsewhere (2 n_lines) */
 } sim_model;
 
 /* Mutable per-run data; one allocation sized from the model. */
@@ -291,16 +297,16 @@ typedef struct sim_data {
   /* the linearly implicit integrator's factors (sim/implicit.h), rebuilt every step */
   double *imp_el;   /* per element SIM_IMP_EL: unit vector q (3), EA/l_u - N/l, N/l (N/m),
                        then the matrix block's alpha, beta (kg) */
-  double *imp_node; /* per free node SIM_IMP_NODE: D^-1 (1/kg), U, V (-) (9 each), the
+  double *imp_node; /* per free node SIM_IMP_NODE: D^-1 (1/kg) (9), U, V (-, m) (18 each), the
                        eliminated right-hand side (kg m/s^2) (3) */
-  double *imp_hub;  /* the hubs' dense matrix (3 n_hubs)^2 (kg), right-hand side and solution
-                       (3 n_hubs each) */
+  double *imp_hub;  /* the hubs' dense matrix n^2 (kg, kg m, kg m^2; n = hub_off[n_hubs]), its
+                       right-hand side and solution (n each), each hub's rotation matrix (9) */
 } sim_data;
 
 /* Sizes of the implicit integrator's arrays (doubles): per element, per free node, hubs. */
 #define SIM_IMP_EL      8
-#define SIM_IMP_NODE    30
-#define SIM_IMP_HUB(nh) (9 * (nh) * (nh) + 6 * (nh))
+#define SIM_IMP_NODE         48
+#define SIM_IMP_HUB(nd, nh) ((nd) * (nd) + 2 * (nd) + 9 * (nh))
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */
 int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err);
@@ -388,7 +394,7 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(sim_break_record, breaks, m->n_lines)                                                          \
   X(double, imp_el, SIM_IMP_EL * m->n_elements)                                                    \
   X(double, imp_node, SIM_IMP_NODE * m->n_free)                                                    \
-  X(double, imp_hub, SIM_IMP_HUB(m->n_hubs))
+  X(double, imp_hub, SIM_IMP_HUB(m->hub_off[m->n_hubs], m->n_hubs))
 /* The scalar members of sim_data: X(type, member). */
 #define SIM_DATA_SCALARS(X)                                                                        \
   X(double, t) X(int, steady_air) X(int, n_slack) X(int, n_breaks) X(int, next_event)
