@@ -177,9 +177,8 @@ static void hub_masses(const sim_model *m, sim_data *d, const hubs *H) {
   }
 }
 
-int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
+void sim_implicit_elements(const sim_model *m, sim_data *d, double h) {
   const double gh = SIM_ROS2_GAMMA * h, gh2 = gh * gh;
-  /* the elements' blocks from the last evaluation */
   for (int k = 0; k < m->n_elements; k++) {
     double *e = d->imp_el + SIM_IMP_EL * k;
     const double nk = d->elem_tension[k];
@@ -199,6 +198,29 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
     e[5] = gh * el->cv + gh2 * ka;
     e[6] = gh2 * kg;
   }
+}
+
+void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double *v, double *out) {
+  memset(out, 0, sizeof(double) * 3 * (size_t)m->n_free);
+  for (int k = 0; k < m->n_elements; k++) {
+    const double *e = d->imp_el + SIM_IMP_EL * k;
+    if (e[3] == 0.0 && e[4] == 0.0) continue;
+    const sim_element *el = &d->elements[k];
+    const int ca = sim_node_carrier(m, el->a), cb = sim_node_carrier(m, el->b);
+    double u[3];
+    for (int i = 0; i < 3; i++)
+      u[i] = (cb >= 0 ? v[3 * cb + i] : 0.0) - (ca >= 0 ? v[3 * ca + i] : 0.0);
+    const double qu = e[0] * u[0] + e[1] * u[1] + e[2] * u[2];
+    for (int i = 0; i < 3; i++) {
+      const double ku = e[3] * qu * e[i] + e[4] * u[i];
+      if (ca >= 0) out[3 * ca + i] -= ku;
+      if (cb >= 0) out[3 * cb + i] += ku;
+    }
+  }
+}
+
+int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
+  sim_implicit_elements(m, d, h);
   const hubs H = hubs_of(m, d);
   const int n = H.n;
   double *S = H.S;

@@ -23,6 +23,8 @@ typedef struct sim_integrator_type {
   int evals_per_step;     /* derivative evaluations per step (-) */
   double stability_scale; /* multiplies the model's RK4 dt_stable for this method (-) */
   int (*step)(const sim_model *m, sim_data *d, double dt);
+  int implicit; /* 1: the tethers' elasticity is implicit (sim/implicit.h): the guard and the
+                   automatic step look at the rest of the system only (sim/stepguard.h) */
 } sim_integrator_type;
 
 extern const sim_integrator_type sim_integrator_rk4;

@@ -295,7 +295,8 @@ static double choose_dt(const sim_model *m, sim_data *d, const sim_run_config *c
                         double wlimit, int n_iter, sim_run_report *rep) {
   double w = sim_omega_estimate(m, d, g, n_iter);
   double safety = cfg->dt_safety > 0.0 && cfg->dt_safety < 1.0 ? cfg->dt_safety : 0.8;
-  double dt = w > 0.0 ? fmin(safety * wlimit / w, SIM_DT_AUTO_MAX) : SIM_DT_AUTO_MAX;
+  const double dmax = cfg->integrator->implicit ? SIM_DT_AUTO_MAX_IMPLICIT : SIM_DT_AUTO_MAX;
+  double dt = w > 0.0 ? fmin(safety * wlimit / w, dmax) : dmax;
   if (cfg->output_dt_s > 0.0) {
     double n = ceil(cfg->output_dt_s / dt * (1.0 - 1e-12));
     if (n < 1.0) n = 1.0;
@@ -344,13 +345,14 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
   const double wlimit = sim_omega_dt_limit(cfg->integrator->name);
   if (cfg->dt_auto && !(wlimit > 0.0))
     return sim_error_set(err, SIM_EINVAL, d->t, "run",
-                         "dt_s \"auto\" needs an integrator with a stability bound (rk4 or "
-                         "semi_implicit_euler), not %s",
+                         "dt_s \"auto\" needs an integrator with a stability bound (rk4, "
+                         "semi_implicit_euler or ros2), not %s",
                          cfg->integrator->name);
   sim_omega *guard = NULL;
   if ((cfg->guard_every > 0 || cfg->dt_auto) && wlimit > 0.0) {
     guard = sim_omega_create(m);
     if (!guard) return sim_error_set(err, SIM_ENOMEM, d->t, "run", "out of memory");
+    guard->residual = cfg->integrator->implicit;
   }
   long guard_every = cfg->guard_every > 0 ? cfg->guard_every : 0;
   if (guard_every % cfg->check_every) /* round up to a multiple of check_every */

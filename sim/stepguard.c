@@ -5,12 +5,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim/implicit.h"
 #include "sim/system.h"
 
 sim_omega *sim_omega_create(const sim_model *m) {
   size_t n3 = 3 * (size_t)m->n_free, ns = (size_t)m->n_state;
   size_t nl = (size_t)m->n_lines;
-  sim_omega *o = calloc(1, sizeof *o + sizeof(double) * (2 * n3 + 3 * ns + nl));
+  sim_omega *o = calloc(1, sizeof *o + sizeof(double) * (3 * n3 + 3 * ns + nl));
   if (!o) return NULL;
   double *base = (double *)(o + 1);
   o->n3 = (int)n3;
@@ -20,6 +21,7 @@ sim_omega *sim_omega_create(const sim_model *m) {
   o->f0 = o->y1 + ns;
   o->f1 = o->f0 + ns;
   o->len_ref = o->f1 + ns;
+  o->kv = o->len_ref + nl;
   o->line = -1;
   return o;
 }
@@ -31,6 +33,7 @@ void sim_omega_free(sim_omega *o) {
 double sim_omega_dt_limit(const char *name) {
   if (strcmp(name, "rk4") == 0) return 2.0 * sqrt(2.0);
   if (strcmp(name, "semi_implicit_euler") == 0) return 2.0;
+  if (strcmp(name, "ros2") == 0) return 0.5;
   return 0.0;
 }
 
@@ -91,6 +94,7 @@ double sim_omega_estimate(const sim_model *m, sim_data *d, sim_omega *o, int n_i
   if (n_iter <= 0) n_iter = o->started ? SIM_OMEGA_ITER_WARM : SIM_OMEGA_ITER_FIRST;
   d->steady_air = 1;
   sim_derivative(m, d, d->t, d->y, o->f0);
+  if (o->residual) sim_implicit_elements(m, d, 0.0); /* K_W at the state */
   if (!o->started) {
     start_vector(m, d, o);
     for (int i = 0; i < n3; i++)
@@ -122,9 +126,13 @@ double sim_omega_estimate(const sim_model *m, sim_data *d, sim_omega *o, int n_i
     for (int i = 0; i < n3; i++)
       o->y1[i] += eps * o->v[i];
     sim_derivative(m, d, d->t, o->y1, o->f1);
+    if (o->residual) sim_implicit_stiffness(m, d, o->v, o->kv);
     rq = 0.0;
     for (int i = 0; i < n3; i++) {
-      double bw = -(o->f1[n3 + i] - o->f0[n3 + i]) / (eps * sqrt(d->inv_mass[i / 3]));
+      const double im = d->inv_mass[i / 3];
+      double av = -(o->f1[n3 + i] - o->f0[n3 + i]) / eps;
+      if (o->residual) av -= im * o->kv[i];
+      double bw = av / sqrt(im);
       rq += o->w[i] * bw;
       o->w[i] = bw;
     }

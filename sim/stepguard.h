@@ -17,6 +17,11 @@
  * start from the last vector with a few iterations. The evaluations run with the mean wind
  * only (d->steady_air) and perturb positions by 1e-6 of the shortest element, so they leave the
  * run's gust cache and state untouched; afterwards the caller re-evaluates d at its state.
+ * For the linearly implicit integrator (ros2, sim/implicit.h) the same iteration runs on the
+ * residual A - M^-1 K_W, K_W the tether stiffness its matrix holds: what is left to its explicit
+ * part (air loads' position dependence, rigid bodies' couplings it approximates), bounded by
+ * omega dt <= 0.5 (with A = 0 ros2 is Heun's method, whose amplification on the imaginary axis
+ * is 1 + (omega dt)^4/8: 0.8% per step at 0.5, which the air's damping must beat).
  * Line attribution: the line that holds the largest share of the mode's strain energy
  * sum_e EA/l_u ((v_b - v_a).q)^2. No allocation after sim_omega_create.
  */
@@ -38,6 +43,9 @@ typedef struct sim_omega {
   double omega2;   /* last estimate of omega_max^2 (1/s^2) */
   int line;        /* line holding most of the mode's strain energy, -1 if none */
   double *len_ref; /* line lengths at the last automatic step choice (m) (n_lines) */
+  int residual;    /* 1: estimate the residual A - M^-1 K_W, what a linearly implicit integrator
+                      leaves explicit (K_W the tethers' stiffness it holds, sim/implicit.h) */
+  double *kv;      /* K_W v (3 n_free) */
 } sim_omega;
 
 /* Workspace for model m (one allocation); NULL when out of memory. */
@@ -51,7 +59,7 @@ void sim_omega_free(sim_omega *o);
 double sim_omega_estimate(const sim_model *m, sim_data *d, sim_omega *o, int n_iter);
 
 /* The stability bound omega dt of an integrator by name: rk4 2 sqrt(2), semi_implicit_euler
- * 2; 0 when it has none for undamped oscillation (euler). */
+ * 2, ros2 0.5 (of the residual); 0 when it has none for undamped oscillation (euler). */
 double sim_omega_dt_limit(const char *integrator_name);
 
 #endif
