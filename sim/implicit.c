@@ -44,7 +44,23 @@ static void el_block(const double *e, double *g) {
       g[3 * i + j] = al * e[i] * e[j] + (i == j ? be : 0.0);
 }
 
-/* Small dense products, row major: C (r x c) = A (r x k) B (k x c); C = A^T B with A k x r. */
+/* Small dense products, row major, inner dimension 3: c (3 x n) = a (3 x 3) b (3 x n);
+ * c (r x n) = a^T b with a 3 x r, b 3 x n. */
+static inline void mul3(const double *restrict a, const double *restrict b, double *restrict c,
+                        int n) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < n; j++)
+      c[i * n + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[n + j] + a[3 * i + 2] * b[2 * n + j];
+}
+
+static inline void tmul3(const double *restrict a, const double *restrict b, double *restrict c,
+                         int r, int n) {
+  for (int i = 0; i < r; i++)
+    for (int j = 0; j < n; j++)
+      c[i * n + j] = a[i] * b[j] + a[r + i] * b[n + j] + a[2 * r + i] * b[2 * n + j];
+}
+
+/* General: c (r x n) = a (r x k) b (k x n). */
 static void mul(const double *a, const double *b, double *c, int r, int k, int n) {
   for (int i = 0; i < r; i++)
     for (int j = 0; j < n; j++) {
@@ -55,18 +71,9 @@ static void mul(const double *a, const double *b, double *c, int r, int k, int n
     }
 }
 
-static void tmul(const double *a, const double *b, double *c, int r, int k, int n) {
-  for (int i = 0; i < r; i++)
-    for (int j = 0; j < n; j++) {
-      double t = 0.0;
-      for (int l = 0; l < k; l++)
-        t += a[l * r + i] * b[l * n + j];
-      c[i * n + j] = t;
-    }
-}
-
 /* S block at unknowns (i0, j0) += s B (r x c), S of order n. */
-static void hub_add(double *S, int n, int i0, int j0, const double *b, int r, int c, double s) {
+static inline void hub_add(double *S, int n, int i0, int j0, const double *b, int r, int c,
+                           double s) {
   for (int i = 0; i < r; i++)
     for (int j = 0; j < c; j++)
       S[(i0 + i) * n + j0 + j] += s * b[i * c + j];
@@ -106,13 +113,15 @@ static void cholesky_solve(const double *L, int n, const double *b, double *x) {
   }
 }
 
-/* Where the hubs' arrays are in d->imp_hub. */
+/* Where the hubs' arrays are in d->imp_hub (sim/model.h). */
 typedef struct hubs {
   int n;       /* unknowns (-) */
   double *S;   /* matrix, then its Cholesky factor (n x n) */
   double *b;   /* right-hand side (n) */
   double *x;   /* solution (n); the hubs' r_x while the right-hand side is built */
-  double *rot; /* rotation matrix of each hub (9 each; rigid bodies only) */
+  double *hub; /* per hub: rotation matrix (9), mass block (36) */
+  double *T;   /* per line: the maps of its ends a, b (18 each) */
+  double *st;  /* the factor's t (s), h (s), steps since, breaks */
 } hubs;
 
 static hubs hubs_of(const sim_model *m, sim_data *d) {
@@ -121,7 +130,9 @@ static hubs hubs_of(const sim_model *m, sim_data *d) {
   h.S = d->imp_hub;
   h.b = h.S + (size_t)h.n * (size_t)h.n;
   h.x = h.b + h.n;
-  h.rot = h.x + h.n;
+  h.hub = h.x + h.n;
+  h.T = h.hub + 45 * (size_t)m->n_hubs;
+  h.st = h.T + 36 * (size_t)m->n_lines;
   return h;
 }
 
@@ -135,7 +146,7 @@ static int end_map(const sim_model *m, const hubs *H, int l, int j, int h, doubl
     T[i * dof + i] = 1.0;
   const int k = m->line_att[2 * l + j];
   if (r < 0 || k < 0) return dof;
-  const double *R = H->rot + 9 * h, *rk = m->rigids[r].attach_r[k];
+  const double *R = H->hub + 45 * h, *rk = m->rigids[r].attach_r[k];
   double p[3];
   for (int i = 0; i < 3; i++)
     p[i] = R[3 * i] * rk[0] + R[3 * i + 1] * rk[1] + R[3 * i + 2] * rk[2];
@@ -149,31 +160,31 @@ static int end_map(const sim_model *m, const hubs *H, int l, int j, int h, doubl
   return dof;
 }
 
-/* The hubs' mass blocks: m I for a point, R6 M6 R6^T for a rigid body (its 6x6 mass matrix about
- * O, body axes, turned to inertial axes; sim/rigid.h), and the rotation matrices. */
+/* The hubs' rotation matrices and mass blocks (m for a point; R6 M6 R6^T for a rigid body: its
+ * 6x6 mass matrix about O, body axes, sim/rigid.h, turned to inertial axes), into H->hub and
+ * onto the diagonal of S. */
 static void hub_masses(const sim_model *m, sim_data *d, const hubs *H) {
   for (int h = 0; h < m->n_hubs; h++) {
     const int o = m->hub_off[h], r = m->hub_rigid[h];
+    double *R = H->hub + 45 * h, *M = R + 9;
     if (r < 0) {
-      const double mi = 1.0 / d->inv_mass[m->hub_node[h]];
+      M[0] = 1.0 / d->inv_mass[m->hub_node[h]];
       for (int i = 0; i < 3; i++)
-        H->S[(o + i) * H->n + o + i] = mi;
+        H->S[(o + i) * H->n + o + i] = M[0];
       continue;
     }
     const sim_rigid *rb = &m->rigids[r];
-    double *R = H->rot + 9 * h;
     sim_quat_to_matrix(d->y + rb->y0, R);
-    double R6[36] = {0}, T6[36], M6[36];
+    double R6[36] = {0}, R6t[36], T6[36];
     for (int i = 0; i < 3; i++)
       for (int j = 0; j < 3; j++)
         R6[6 * i + j] = R6[6 * (i + 3) + j + 3] = R[3 * i + j];
-    mul(R6, rb->m6, T6, 6, 6, 6);
-    double R6t[36];
     for (int i = 0; i < 6; i++)
       for (int j = 0; j < 6; j++)
         R6t[6 * i + j] = R6[6 * j + i];
-    mul(T6, R6t, M6, 6, 6, 6);
-    hub_add(H->S, H->n, o, o, M6, 6, 6, 1.0);
+    mul(R6, rb->m6, T6, 6, 6, 6);
+    mul(T6, R6t, M, 6, 6, 6);
+    hub_add(H->S, H->n, o, o, M, 6, 6, 1.0);
   }
 }
 
@@ -226,92 +237,95 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   double *S = H.S;
   memset(S, 0, sizeof(double) * (size_t)n * (size_t)n);
   hub_masses(m, d, &H);
-  double G0[9], G1[9], D[9], P[18], E[18], T[36], Ta[18], Tb[18], GT[18];
+  double G0[9], G1[9], G2[9], D[9], P[18], E[18], T[36], GT[18];
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
+    double *Ta = H.T + 36 * l, *Tb = Ta + 18;
     const int da = ha >= 0 ? end_map(m, &H, l, 0, ha, Ta) : 0;
     const int db = hb >= 0 ? end_map(m, &H, l, 1, hb, Tb) : 0;
     const int oa = ha >= 0 ? m->hub_off[ha] : 0, ob = hb >= 0 ? m->hub_off[hb] : 0;
     el_block(d->imp_el + SIM_IMP_EL * e0, G0);
     if (ne == 1) {
       if (ha >= 0) {
-        mul(G0, Ta, GT, 3, 3, da);
-        tmul(Ta, GT, T, da, 3, da);
+        mul3(G0, Ta, GT, da);
+        tmul3(Ta, GT, T, da, da);
         hub_add(S, n, oa, oa, T, da, da, 1.0);
       }
       if (hb >= 0) {
-        mul(G0, Tb, GT, 3, 3, db);
-        tmul(Tb, GT, T, db, 3, db);
+        mul3(G0, Tb, GT, db);
+        tmul3(Tb, GT, T, db, db);
         hub_add(S, n, ob, ob, T, db, db, 1.0);
       }
       if (ha >= 0 && hb >= 0) {
-        tmul(Ta, GT, T, da, 3, db); /* GT = G Tb */
+        tmul3(Ta, GT, T, da, db); /* GT = G Tb */
         hub_add(S, n, oa, ob, T, da, db, -1.0);
-        mul(G0, Ta, GT, 3, 3, da);
-        tmul(Tb, GT, T, db, 3, da);
+        mul3(G0, Ta, GT, da);
+        tmul3(Tb, GT, T, db, da);
         hub_add(S, n, ob, oa, T, db, da, -1.0);
       }
       continue;
     }
     if (ha >= 0) { /* S_aa += Ta^T G Ta; P = -G Ta: the first node's coupling to hub a */
-      mul(G0, Ta, P, 3, 3, da);
-      tmul(Ta, P, T, da, 3, da);
+      mul3(G0, Ta, P, da);
+      tmul3(Ta, P, T, da, da);
       hub_add(S, n, oa, oa, T, da, da, 1.0);
       for (int i = 0; i < 3 * da; i++)
         P[i] = -P[i];
     }
+    el_block(d->imp_el + SIM_IMP_EL * (e0 + 1), G1);
+    {
+      const int node = d->elements[e0 + 1].a;
+      const double mi = 1.0 / d->inv_mass[node];
+      d->imp_node[SIM_IMP_NODE * node + 48] = mi;
+      for (int i = 0; i < 9; i++)
+        D[i] = G0[i] + G1[i] + (i % 4 == 0 ? mi : 0.0);
+    }
     for (int j = 1; j < ne; j++) {
       const int node = d->elements[e0 + j].a;
       double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27;
-      el_block(d->imp_el + SIM_IMP_EL * (e0 + j), G1);
-      if (j == 1) {
-        const double mi = 1.0 / d->inv_mass[node];
-        for (int i = 0; i < 9; i++)
-          D[i] = G0[i] + G1[i] + (i % 4 == 0 ? mi : 0.0);
-      }
       if (!m3_inv_spd(D, Dinv)) return SIM_EDIVERGED;
       const int last = j == ne - 1;
       if (ha >= 0) {
-        mul(Dinv, P, V, 3, 3, da);
-        tmul(P, V, T, da, 3, da);
+        mul3(Dinv, P, V, da);
+        tmul3(P, V, T, da, da);
         hub_add(S, n, oa, oa, T, da, da, -1.0);
       }
       if (!last) {
         /* the next node: D = M I + G_j + G_j+1 - E U with E = -G_j, P = -E V */
         for (int i = 0; i < 9; i++)
           E[i] = -G1[i];
-        mul(Dinv, E, U, 3, 3, 3);
+        m3_mul(Dinv, E, U);
         const int nn = d->elements[e0 + j + 1].a;
-        double G2[9];
         el_block(d->imp_el + SIM_IMP_EL * (e0 + j + 1), G2);
         m3_mul(E, U, T);
         const double mi = 1.0 / d->inv_mass[nn];
+        d->imp_node[SIM_IMP_NODE * nn + 48] = mi;
         for (int i = 0; i < 9; i++)
           D[i] = G1[i] + G2[i] - T[i] + (i % 4 == 0 ? mi : 0.0);
         if (ha >= 0) {
-          mul(E, V, T, 3, 3, da);
+          mul3(E, V, T, da);
           for (int i = 0; i < 3 * da; i++)
             P[i] = -T[i];
         }
+        memcpy(G1, G2, sizeof G1);
       } else if (hb >= 0) {
         /* the last node's coupling to hub b, E = -G Tb; S_bb += Tb^T G Tb */
-        mul(G1, Tb, GT, 3, 3, db);
-        tmul(Tb, GT, T, db, 3, db);
+        mul3(G1, Tb, GT, db);
+        tmul3(Tb, GT, T, db, db);
         hub_add(S, n, ob, ob, T, db, db, 1.0);
         for (int i = 0; i < 3 * db; i++)
           E[i] = -GT[i];
-        mul(Dinv, E, U, 3, 3, db);
-        tmul(E, U, T, db, 3, db);
+        mul3(Dinv, E, U, db);
+        tmul3(E, U, T, db, db);
         hub_add(S, n, ob, ob, T, db, db, -1.0);
         if (ha >= 0) {
-          tmul(P, U, T, da, 3, db);
+          tmul3(P, U, T, da, db);
           hub_add(S, n, oa, ob, T, da, db, -1.0);
-          tmul(E, V, T, db, 3, da);
+          tmul3(E, V, T, db, da);
           hub_add(S, n, ob, oa, T, db, da, -1.0);
         }
       }
-      memcpy(G0, G1, sizeof G0);
     }
   }
   return n == 0 || cholesky(S, n) ? 0 : SIM_EDIVERGED;
@@ -322,69 +336,52 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   const int nf = m->n_free;
   const hubs H = hubs_of(m, d);
   double *rx = r, *rv = r + 3 * nf;
-  double Ta[18], Tb[18], ku[6];
   /* b = M r_v - gamma h K r_x: interior nodes into their c slots, hubs into H.b; the hubs'
      r_x (a rigid body's rotation 2 R (q* (x) r_q)_vec, inertial) into H.x */
   for (int i = 0; i < nf; i++) {
     if (m->hub_of[i] >= 0) continue;
-    const double mi = 1.0 / d->inv_mass[i];
     double *b = d->imp_node + SIM_IMP_NODE * i + 45;
+    const double mi = b[3];
     b[0] = mi * rv[3 * i];
     b[1] = mi * rv[3 * i + 1];
     b[2] = mi * rv[3 * i + 2];
   }
   for (int hh = 0; hh < m->n_hubs; hh++) {
     const int o = m->hub_off[hh], node = m->hub_node[hh], rr = m->hub_rigid[hh];
+    const double *R = H.hub + 45 * hh, *M = R + 9;
     double acc[6];
     for (int i = 0; i < 3; i++) {
       H.x[o + i] = rx[3 * node + i];
       acc[i] = rv[3 * node + i];
     }
-    if (rr >= 0) {
-      const sim_rigid *rb = &m->rigids[rr];
-      const double *q = d->y + rb->y0, *rq = r + rb->y0, *rw = r + rb->y0 + 4,
-                   *R = H.rot + 9 * hh;
-      /* (q* (x) r_q)_vec = w r_v - r_0 v - v x r_v */
-      double t[3] = {q[0] * rq[1] - rq[0] * q[1] - (q[2] * rq[3] - q[3] * rq[2]),
-                     q[0] * rq[2] - rq[0] * q[2] - (q[3] * rq[1] - q[1] * rq[3]),
-                     q[0] * rq[3] - rq[0] * q[3] - (q[1] * rq[2] - q[2] * rq[1])};
-      for (int i = 0; i < 3; i++) {
-        H.x[o + 3 + i] = 2.0 * (R[3 * i] * t[0] + R[3 * i + 1] * t[1] + R[3 * i + 2] * t[2]);
-        acc[3 + i] = R[3 * i] * rw[0] + R[3 * i + 1] * rw[1] + R[3 * i + 2] * rw[2];
-      }
+    if (rr < 0) {
+      for (int i = 0; i < 3; i++)
+        H.b[o + i] = M[0] * acc[i];
+      continue;
     }
-    const int dof = m->hub_off[hh + 1] - o;
-    for (int i = 0; i < dof; i++) { /* the (unfactored) mass block is gone: recompute m v */
-      double t = 0.0;
-      if (rr < 0)
-        t = acc[i] / d->inv_mass[node];
-      else {
-        double R6[36] = {0}, M6[36], T6[36], R6t[36];
-        const double *R = H.rot + 9 * hh;
-        for (int a = 0; a < 3; a++)
-          for (int c = 0; c < 3; c++)
-            R6[6 * a + c] = R6[6 * (a + 3) + c + 3] = R[3 * a + c];
-        for (int a = 0; a < 6; a++)
-          for (int c = 0; c < 6; c++)
-            R6t[6 * a + c] = R6[6 * c + a];
-        mul(R6, m->rigids[rr].m6, T6, 6, 6, 6);
-        mul(T6, R6t, M6, 6, 6, 6);
-        for (int c = 0; c < 6; c++)
-          t += M6[6 * i + c] * acc[c];
-      }
-      H.b[o + i] = t;
+    const sim_rigid *rb = &m->rigids[rr];
+    const double *q = d->y + rb->y0, *rq = r + rb->y0, *rw = r + rb->y0 + 4;
+    /* (q* (x) r_q)_vec = w r_v - r_0 v - v x r_v */
+    double t[3] = {q[0] * rq[1] - rq[0] * q[1] - (q[2] * rq[3] - q[3] * rq[2]),
+                   q[0] * rq[2] - rq[0] * q[2] - (q[3] * rq[1] - q[1] * rq[3]),
+                   q[0] * rq[3] - rq[0] * q[3] - (q[1] * rq[2] - q[2] * rq[1])};
+    for (int i = 0; i < 3; i++) {
+      H.x[o + 3 + i] = 2.0 * (R[3 * i] * t[0] + R[3 * i + 1] * t[1] + R[3 * i + 2] * t[2]);
+      acc[3 + i] = R[3 * i] * rw[0] + R[3 * i + 1] * rw[1] + R[3 * i + 2] * rw[2];
     }
+    mul(M, acc, H.b + o, 6, 6, 1);
   }
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const int da = ha >= 0 ? end_map(m, &H, l, 0, ha, Ta) : 0;
-    const int db = hb >= 0 ? end_map(m, &H, l, 1, hb, Tb) : 0;
+    const double *Ta = H.T + 36 * l, *Tb = Ta + 18;
+    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
+    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
     for (int j = 0; j < ne; j++) {
       const double *e = d->imp_el + SIM_IMP_EL * (e0 + j);
       if (e[3] == 0.0 && e[4] == 0.0) continue;
       const sim_element *el = &d->elements[e0 + j];
-      double ua[3] = {0, 0, 0}, ub[3] = {0, 0, 0};
+      double ua[3] = {0, 0, 0}, ub[3] = {0, 0, 0}, ku[3];
       if (j > 0)
         memcpy(ua, rx + 3 * el->a, sizeof ua);
       else if (ha >= 0)
@@ -403,7 +400,7 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
           c[i] += ku[i];
       } else if (ha >= 0) {
         double t[6];
-        tmul(Ta, ku, t, da, 3, 1);
+        tmul3(Ta, ku, t, da, 1);
         for (int i = 0; i < da; i++)
           H.b[m->hub_off[ha] + i] += t[i];
       }
@@ -413,7 +410,7 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
           c[i] -= ku[i];
       } else if (hb >= 0) {
         double t[6];
-        tmul(Tb, ku, t, db, 3, 1);
+        tmul3(Tb, ku, t, db, 1);
         for (int i = 0; i < db; i++)
           H.b[m->hub_off[hb] + i] -= t[i];
       }
@@ -430,17 +427,17 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
                    *V = f + 27, *c = f + 45;
       double t[6];
       if (ha >= 0) {
-        tmul(V, c, t, da, 3, 1);
+        tmul3(V, c, t, da, 1);
         for (int i = 0; i < da; i++)
           H.b[m->hub_off[ha] + i] -= t[i];
       }
       if (j < ne - 1) {
         double *cn = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j + 1].a + 45;
-        tmul(U, c, t, 3, 3, 1);
+        tmul3(U, c, t, 3, 1);
         for (int i = 0; i < 3; i++)
           cn[i] -= t[i];
       } else if (hb >= 0) {
-        tmul(U, c, t, db, 3, 1);
+        tmul3(U, c, t, db, 1);
         for (int i = 0; i < db; i++)
           H.b[m->hub_off[hb] + i] -= t[i];
       }
@@ -460,7 +457,7 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
       const double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27,
                    *c = f + 45;
       double *x = rv + 3 * node, t[3];
-      mul(Dinv, c, x, 3, 3, 1);
+      mul3(Dinv, c, x, 1);
       if (xn) {
         mul(U, xn, t, 3, dn, 1);
         for (int i = 0; i < 3; i++)
@@ -482,7 +479,7 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
       rv[3 * node + i] = H.x[o + i];
     if (rr < 0) continue;
     const sim_rigid *rb = &m->rigids[rr];
-    const double *R = H.rot + 9 * hh, *kt = H.x + o + 3, *q = d->y + rb->y0;
+    const double *R = H.hub + 45 * hh, *kt = H.x + o + 3, *q = d->y + rb->y0;
     double *kq = r + rb->y0, *kw = r + rb->y0 + 4;
     for (int i = 0; i < 3; i++)
       kw[i] = R[i] * kt[0] + R[3 + i] * kt[1] + R[6 + i] * kt[2];
@@ -502,7 +499,19 @@ int sim_implicit_step_ros2(const sim_model *m, sim_data *d, double dt) {
   double *y = d->y, *k1 = d->k[0], *k2 = d->k[1], *yt = d->ytmp;
   const double t = d->t;
   sim_derivative(m, d, t, y, k1);
-  if (sim_implicit_factor(m, d, dt)) return SIM_EDIVERGED;
+  /* W is rebuilt every SIM_ROS2_REFACTOR steps, and every step while an element is slack,
+     after a break, a change of step or a rewind (sim/implicit.h) */
+  const hubs H = hubs_of(m, d);
+  double *st = H.st;
+  if (st[2] >= SIM_ROS2_REFACTOR || d->n_slack > 0 || st[1] != dt || t < st[0] ||
+      st[3] != (double)d->n_breaks) {
+    if (sim_implicit_factor(m, d, dt)) return SIM_EDIVERGED;
+    st[0] = t;
+    st[1] = dt;
+    st[2] = 0.0;
+    st[3] = (double)d->n_breaks;
+  }
+  st[2] += 1.0;
   sim_implicit_solve(m, d, dt, k1);
   for (int i = 0; i < ns; i++)
     yt[i] = y[i] + dt * k1[i];

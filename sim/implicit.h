@@ -20,8 +20,9 @@
  * (M: each free node's mass, 1/inv_mass). Along a line the matrix is block tridiagonal; its
  * interior nodes are eliminated end a to end b onto the two end hubs (the free points), whose
  * 3 n_hubs x 3 n_hubs system is then solved by dense Cholesky, and the interior nodes are
- * found back. The factors are rebuilt every step from the state at its start (in d->imp_*),
- * O(elements) + O(n_hubs^3), no allocation.
+ * found back. The factors are built from the state at a step's start (in d->imp_*), every
+ * SIM_ROS2_REFACTOR steps while all elements are taut, else every step; O(elements) +
+ * O(n_hubs^3), no allocation.
  */
 #ifndef SIM_IMPLICIT_H
 #define SIM_IMPLICIT_H
@@ -29,6 +30,9 @@
 #include "sim/model.h"
 
 #define SIM_ROS2_GAMMA 1.7071067811865475 /* 1 + 1/sqrt(2) (-) */
+#define SIM_ROS2_REFACTOR                                                                          \
+  4 /* steps one W serves while every element is taut (-): a W-method keeps its order with any
+       matrix; the tensions and directions it holds are then at most 3 steps old */
 
 /* One ROS2 step of dt (s): advances d->t and d->y. Returns 0, or SIM_EDIVERGED when the
  * matrix is not positive definite (a non-finite state). */

@@ -298,15 +298,17 @@ typedef struct sim_data {
   double *imp_el;   /* per element SIM_IMP_EL: unit vector q (3), EA/l_u - N/l, N/l (N/m),
                        then the matrix block's alpha, beta (kg) */
   double *imp_node; /* per free node SIM_IMP_NODE: D^-1 (1/kg) (9), U, V (-, m) (18 each), the
-                       eliminated right-hand side (kg m/s^2) (3) */
+                       eliminated right-hand side (kg m/s^2) (3), the mass factored (kg) */
   double *imp_hub;  /* the hubs' dense matrix n^2 (kg, kg m, kg m^2; n = hub_off[n_hubs]), its
-                       right-hand side and solution (n each), each hub's rotation matrix (9) */
+                       right-hand side and solution (n each); per hub its rotation matrix (9) and
+                       mass block (36, a point's mass first); per line its ends' maps T (2 x 18);
+                       the factor's time (s), step (s), steps since and breaks (4) */
 } sim_data;
 
 /* Sizes of the implicit integrator's arrays (doubles): per element, per free node, hubs. */
 #define SIM_IMP_EL      8
-#define SIM_IMP_NODE         48
-#define SIM_IMP_HUB(nd, nh) ((nd) * (nd) + 2 * (nd) + 9 * (nh))
+#define SIM_IMP_NODE             52
+#define SIM_IMP_HUB(nd, nh, nl) ((nd) * (nd) + 2 * (nd) + 45 * (nh) + 36 * (nl) + 4)
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */
 int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err);
@@ -394,7 +396,7 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(sim_break_record, breaks, m->n_lines)                                                          \
   X(double, imp_el, SIM_IMP_EL * m->n_elements)                                                    \
   X(double, imp_node, SIM_IMP_NODE * m->n_free)                                                    \
-  X(double, imp_hub, SIM_IMP_HUB(m->hub_off[m->n_hubs], m->n_hubs))
+  X(double, imp_hub, SIM_IMP_HUB(m->hub_off[m->n_hubs], m->n_hubs, m->n_lines))
 /* The scalar members of sim_data: X(type, member). */
 #define SIM_DATA_SCALARS(X)                                                                        \
   X(double, t) X(int, steady_air) X(int, n_slack) X(int, n_breaks) X(int, next_event)
