@@ -10,6 +10,8 @@
 #include "api/runner.h"
 #include "api/scenario.h"
 #include "sim/consts.h"
+#include "sim/integrate.h"
+#include "sim/run.h"
 #include "sim/stepguard.h"
 #include "sim/system.h"
 #include "tests/models.h"
@@ -222,6 +224,116 @@ static void test_no_false_alarms(void **state) {
     }
 }
 
+/* The linearly implicit ros2 (sim/implicit.h): its residual A - M^-1 K_W is ~0 where the
+ * tethers' elasticity is all there is (the oscillator, a chain). */
+static void test_residual_of_elastic_systems(void **state) {
+  (void)state;
+  for (int c = 0; c < 2; c++) {
+    sim_system_def def;
+    if (c == 0)
+      tm_oscillator(&def, 0.0);
+    else {
+      tm_bench_line(&def, 8, 0.0);
+      def.gravity_m_s2 = 0.0;
+      def.lines[0].length_m = 280.0;
+    }
+    sim_model *m;
+    sim_data *d;
+    support_build(&def, &m, &d);
+    sim_omega *o = sim_omega_create(m);
+    double w = sim_omega_estimate(m, d, o, 0);
+    sim_omega_free(o);
+    o = sim_omega_create(m);
+    o->residual = 1;
+    double wr = sim_omega_estimate(m, d, o, 0);
+    print_message("%s: omega_max %.4g rad/s, residual %.3g rad/s\n", c ? "chain" : "oscillator",
+                  w, wr);
+    assert_true(w > 5.0);
+    assert_true(wr < 1e-2 * w);
+    sim_omega_free(o);
+    support_release(m, d);
+    tm_free(&def);
+  }
+}
+
+/* Receiver height mean and leash tension std of a run (rc must be 0). */
+static void lar_stats(api_scenario *sc, double *z, double *t_std, double *dt) {
+  sim_error err;
+  cJSON *sum = NULL;
+  int rc = run(sc, "leash.tension_b", t_std, &err, &sum);
+  if (rc) print_error("%s: %s\n", err.where, err.message);
+  assert_int_equal(rc, 0);
+  const cJSON *ch = cJSON_GetObjectItemCaseSensitive(
+      cJSON_GetObjectItemCaseSensitive(sum, "channels"), "receiver.z");
+  *z = cJSON_GetObjectItemCaseSensitive(ch, "mean")->valuedouble;
+  *dt = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(sum, "run"), "dt_s")
+            ->valuedouble;
+  cJSON_Delete(sum);
+}
+
+/* ros2 holds the leash's 100 Hz axial mode implicitly: at 20 ms (4.5x RK4's limit) the LAR
+ * runs, with the 2-element and the 1-element leash, and agrees with RK4 at 4 ms; its automatic
+ * step is the implicit cap (10 ms); two runs are bit-identical. */
+static void test_ros2_leash(void **state) {
+  (void)state;
+  double z_ref, s_ref, dt;
+  api_scenario *sc = lar(LAR, 4e-3, 20.0, 0);
+  lar_stats(sc, &z_ref, &s_ref, &dt);
+  api_scenario_free(sc);
+  for (int n_leash = 0; n_leash < 2; n_leash++) {
+    double z, s, z2, s2;
+    sc = lar(LAR, 20e-3, 20.0, n_leash);
+    sc->run.integrator = &sim_integrator_ros2;
+    lar_stats(sc, &z, &s, &dt);
+    api_scenario_free(sc);
+    print_message("ros2 20 ms, leash %d elements: receiver z mean %.6f m (RK4 4 ms %.6f), leash "
+                  "tension std %.3g N (%.3g)\n",
+                  n_leash ? 1 : 2, z, z_ref, s, s_ref);
+    if (!n_leash) assert_near(z, z_ref, 1e-3);
+    assert_true(s < 1.0);
+    sc = lar(LAR, 20e-3, 20.0, n_leash);
+    sc->run.integrator = &sim_integrator_ros2;
+    lar_stats(sc, &z2, &s2, &dt);
+    api_scenario_free(sc);
+    assert_true(z2 == z && s2 == s); /* deterministic */
+  }
+  sc = lar(LAR, 0.0, 5.0, 0);
+  sc->run.integrator = &sim_integrator_ros2;
+  double z, s;
+  lar_stats(sc, &z, &s, &dt);
+  api_scenario_free(sc);
+  assert_near(dt, SIM_DT_AUTO_MAX_IMPLICIT, 1e-12);
+}
+
+/* Zero false alarms with ros2: every runnable example at "auto" and at 15 ms (first 20 s). */
+static void test_ros2_no_false_alarms(void **state) {
+  (void)state;
+  const char *ex[] = {"drao-flight1",          "drao-flight2",          "drao-flight3",
+                      "drao-flight4",          "lar-spherical-slew",    "lar-spherical-turbulent",
+                      "lar-spherical",         "lar-streamlined-table", "lar-streamlined",
+                      "tcom365-harness",       "tcom365-thunderstorm",  "tcom365-ballonet"};
+  for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++)
+    for (int a = 0; a < 2; a++) {
+      char path[128];
+      snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
+      api_scenario *sc = lar(path, a ? 0.0 : 15e-3, 20.0, 0);
+      sc->run.integrator = &sim_integrator_ros2;
+      sim_error err;
+      cJSON *sum = NULL;
+      int rc = run(sc, "leash.tension_b", NULL, &err, &sum);
+      if (rc)
+        print_error("%s ros2 dt %s: %s: %s\n", ex[i], a ? "auto" : "15 ms", err.where, err.message);
+      assert_int_equal(rc, 0);
+      const cJSON *jr = cJSON_GetObjectItemCaseSensitive(sum, "run");
+      print_message("%-24s ros2 dt %-5s %.4g s  residual limit %.4g s  (%s)\n", ex[i],
+                    a ? "auto" : "15 ms", cJSON_GetObjectItemCaseSensitive(jr, "dt_s")->valuedouble,
+                    cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(jr, "dt_limit_s")),
+                    cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(jr, "fastest_line")));
+      cJSON_Delete(sum);
+      api_scenario_free(sc);
+    }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_omega_of_the_oscillator),
@@ -231,6 +343,9 @@ int main(void) {
       cmocka_unit_test(test_one_element_leash),
       cmocka_unit_test(test_auto_dt),
       cmocka_unit_test(test_no_false_alarms),
+      cmocka_unit_test(test_residual_of_elastic_systems),
+      cmocka_unit_test(test_ros2_leash),
+      cmocka_unit_test(test_ros2_no_false_alarms),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
