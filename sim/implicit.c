@@ -423,8 +423,8 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
     const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
     const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
     for (int j = 1; j < ne; j++) {
-      const double *f = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j].a, *U = f + 9,
-                   *V = f + 27, *c = f + 45;
+      const double *f = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j].a, *U = f + 9, *V = f + 27,
+                   *c = f + 45;
       double t[6];
       if (ha >= 0) {
         tmul3(V, c, t, da, 1);

@@ -31,7 +31,7 @@
 
 #define SIM_ROS2_GAMMA 1.7071067811865475 /* 1 + 1/sqrt(2) (-) */
 #define SIM_ROS2_REFACTOR                                                                          \
-  4 /* steps one W serves while every element is taut (-): a W-method keeps its order with any
+  4 /* steps one W serves while every element is taut (-): a W-method keeps its order with any     \
        matrix; the tensions and directions it holds are then at most 3 steps old */
 
 /* One ROS2 step of dt (s): advances d->t and d->y. Returns 0, or SIM_EDIVERGED when the

@@ -57,7 +57,7 @@ static int step_semi_implicit_euler(const sim_model *m, sim_data *d, double dt) 
 
 const sim_integrator_type sim_integrator_rk4 = {"rk4", 4, 4, 1.0, step_rk4, 0};
 const sim_integrator_type sim_integrator_euler = {"euler", 1, 1, 0.0, step_euler, 0};
-const sim_integrator_type sim_integrator_semi_implicit_euler = {"semi_implicit_euler", 1, 1, 0.8,
+const sim_integrator_type sim_integrator_semi_implicit_euler = {"semi_implicit_euler",    1, 1, 0.8,
                                                                 step_semi_implicit_euler, 0};
 
 const sim_integrator_type sim_integrator_ros2 = {"ros2", 2, 2, 0.0, sim_implicit_step_ros2, 1};

@@ -220,9 +220,9 @@ typedef struct sim_model {
   int n_events;          /* scheduled breaks */
   sim_event_def *events; /* n_events, in time order */
   /* the linearly implicit integrator's structure (sim/implicit.h) */
-  int n_hubs;    /* free points: the nodes where lines meet, solved densely (-) */
-  int *hub_of;   /* hub index of each free node, -1 for a line's interior node (n_free) */
-  int *hub_node; /* free node of each hub (n_hubs; allocated n_free) */
+  int n_hubs;     /* free points: the nodes where lines meet, solved densely (-) */
+  int *hub_of;    /* hub index of each free node, -1 for a line's interior node (n_free) */
+  int *hub_node;  /* free node of each hub (n_hubs; allocated n_free) */
   int *hub_rigid; /* rigid body of each hub, -1 for a point mass (n_hubs; allocated n_free) */
   int *hub_off;   /* first unknown of each hub in the hubs' system: 3 per point mass, 6 per
                      rigid body (translation of O, then its rotation) (n_hubs + 1; allocated
@@ -306,8 +306,8 @@ typedef struct sim_data {
 } sim_data;
 
 /* Sizes of the implicit integrator's arrays (doubles): per element, per free node, hubs. */
-#define SIM_IMP_EL      8
-#define SIM_IMP_NODE             52
+#define SIM_IMP_EL              8
+#define SIM_IMP_NODE            52
 #define SIM_IMP_HUB(nd, nh, nl) ((nd) * (nd) + 2 * (nd) + 45 * (nh) + 36 * (nl) + 4)
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */

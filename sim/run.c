@@ -240,6 +240,14 @@ void sim_run_hint(const sim_model *m, const sim_run_config *cfg, char *buf, size
     snprintf(elem, sizeof elem, " set by line '%s' element %d (EA/l_u = %.3g N/m)",
              m->lines[l].name, k - m->line_elem0[l] + 1, m->elements[k].ea * m->elements[k].inv_lu);
   }
+  if (it->implicit) {
+    snprintf(buf, len,
+             "dt_s = %.3g s; %s holds the tethers' elasticity implicitly (the explicit RK4 limit "
+             "would be %.3g s%s), the rest of the system (air loads, the bodies' rotation, the "
+             "winches) is explicit: use dt_s \"auto\" or reduce dt_s below %.3g s",
+             cfg->dt_s, it->name, m->dt_stable, elem, 0.5 * cfg->dt_s);
+    return;
+  }
   if (it->stability_scale <= 0.0) {
     snprintf(buf, len,
              "%s has no stable step for undamped tether oscillation; use integrator \"rk4\" "

@@ -75,7 +75,7 @@ void sim_channels_free(sim_channels *c);
 /* Evaluates all channels at the data's latest outputs (call sim_update_outputs first). */
 void sim_channels_eval(const sim_model *m, const sim_data *d, const sim_channels *c, double *row);
 
-#define SIM_DT_AUTO_MAX      0.02 /* longest automatic step (s) */
+#define SIM_DT_AUTO_MAX 0.02 /* longest automatic step (s) */
 #define SIM_DT_AUTO_MAX_IMPLICIT                                                                   \
   0.01 /* longest automatic step of an implicit integrator (s): its accuracy, docs/model.md §25 */
 #define SIM_DT_AUTO_RELEN    0.05 /* relative line-length change that re-chooses it (-) */

@@ -246,8 +246,8 @@ static void test_residual_of_elastic_systems(void **state) {
     o = sim_omega_create(m);
     o->residual = 1;
     double wr = sim_omega_estimate(m, d, o, 0);
-    print_message("%s: omega_max %.4g rad/s, residual %.3g rad/s\n", c ? "chain" : "oscillator",
-                  w, wr);
+    print_message("%s: omega_max %.4g rad/s, residual %.3g rad/s\n", c ? "chain" : "oscillator", w,
+                  wr);
     assert_true(w > 5.0);
     assert_true(wr < 1e-2 * w);
     sim_omega_free(o);
@@ -308,10 +308,10 @@ static void test_ros2_leash(void **state) {
 /* Zero false alarms with ros2: every runnable example at "auto" and at 15 ms (first 20 s). */
 static void test_ros2_no_false_alarms(void **state) {
   (void)state;
-  const char *ex[] = {"drao-flight1",          "drao-flight2",          "drao-flight3",
-                      "drao-flight4",          "lar-spherical-slew",    "lar-spherical-turbulent",
-                      "lar-spherical",         "lar-streamlined-table", "lar-streamlined",
-                      "tcom365-harness",       "tcom365-thunderstorm",  "tcom365-ballonet"};
+  const char *ex[] = {"drao-flight1",    "drao-flight2",          "drao-flight3",
+                      "drao-flight4",    "lar-spherical-slew",    "lar-spherical-turbulent",
+                      "lar-spherical",   "lar-streamlined-table", "lar-streamlined",
+                      "tcom365-harness", "tcom365-thunderstorm",  "tcom365-ballonet"};
   for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++)
     for (int a = 0; a < 2; a++) {
       char path[128];

@@ -41,10 +41,23 @@ typedef struct result {
   double wall[3], e_max, p_max, t_std, dt;
 } result;
 
-static api_scenario *scenario(double dt, int turbulence) {
+/* The example for 600 s at dt (<= 0: "auto"), with or without turbulence; integrator and the
+ * tethers' element count (0: as is) and duration (0: 600 s) by scenario_with. */
+static api_scenario *scenario_with(double dt, int turbulence, const char *integrator,
+                                   int tether_elements, double duration) {
   cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
   cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
-  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(600));
+  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s",
+                                         cJSON_CreateNumber(duration > 0.0 ? duration : 600));
+  if (integrator)
+    cJSON_ReplaceItemInObjectCaseSensitive(sim, "integrator", cJSON_CreateString(integrator));
+  if (tether_elements > 0) {
+    cJSON *l;
+    cJSON_ArrayForEach(l, cJSON_GetObjectItemCaseSensitive(doc, "lines")) {
+      if (strncmp(cJSON_GetObjectItemCaseSensitive(l, "name")->valuestring, "tether", 6) == 0)
+        cJSON_ReplaceItemInObjectCaseSensitive(l, "elements", cJSON_CreateNumber(tether_elements));
+    }
+  }
   cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
   if (dt > 0.0)
     cJSON_AddNumberToObject(sim, "dt_s", dt);
@@ -58,6 +71,10 @@ static api_scenario *scenario(double dt, int turbulence) {
   api_scenario *sc = support_parse_doc(doc);
   cJSON_Delete(doc);
   return sc;
+}
+
+static api_scenario *scenario(double dt, int turbulence) {
+  return scenario_with(dt, turbulence, NULL, 0, 0.0);
 }
 
 static double num(const cJSON *o, const char *a, const char *b) {
@@ -129,6 +146,46 @@ int main(void) {
          min3(r1t.wall), min3(r1n.wall), 100.0 * (min3(r1t.wall) / min3(r1n.wall) - 1.0),
          100.0 * (med3(r1t.wall) / med3(r1n.wall) - 1.0));
   api_scenario_free(s1n);
+  /* the linearly implicit integrator (sim/implicit.h) at its automatic step and at 20 ms */
+  result r2, r20;
+  api_scenario *s2 = scenario_with(0.0, 1, "ros2", 0, 0.0),
+               *s20 = scenario_with(0.02, 1, "ros2", 0, 0.0);
+  pair("LAR spherical turbulent, 600 s, trajectories off: ros2 auto vs ros2 20 ms (interleaved x3)",
+       s2, s20, &r2, &r20);
+  const result *rr[2] = {&r2, &r20};
+  for (int i = 0; i < 2; i++) {
+    const result *r = rr[i];
+    printf("  ros2 %s: dt %.4g s, wall min %.3f s median %.3f s, real time x%.0f (best), x%.0f "
+           "(median); vs RK4 1 ms: speed-up %.2f (min), E_max %+.3f%%, P_max %+.3f%%, leash "
+           "tension std %+.3f%%\n",
+           i ? "20 ms" : "auto ", r->dt, min3(r->wall), med3(r->wall), 600.0 / min3(r->wall),
+           600.0 / med3(r->wall), min3(r1.wall) / min3(r->wall),
+           100.0 * (r->e_max / r1.e_max - 1.0), 100.0 * (r->p_max / r1.p_max - 1.0),
+           100.0 * (r->t_std / r1.t_std - 1.0));
+  }
+  printf("  ros2 auto / RK4 auto: speed-up %.2f (min), %.2f (median) (target: >= 1000x real time "
+         "at the automatic step)\n",
+         min3(ra.wall) / min3(r2.wall), med3(ra.wall) / med3(r2.wall));
+  api_scenario_free(s2);
+  api_scenario_free(s20);
+  /* fine tethers: 80 elements each (issue 15 item 7: >= 3x faster than RK4 at equal accuracy) */
+  result f4, f2, f1;
+  api_scenario *sf4 = scenario_with(0.0, 1, "rk4", 80, 120.0),
+               *sf2 = scenario_with(0.0, 1, "ros2", 80, 120.0),
+               *sf1 = scenario_with(1e-3, 1, "rk4", 80, 120.0);
+  pair("LAR turbulent with 80 elements per tether, 120 s: RK4 auto vs ros2 auto (interleaved x3)",
+       sf4, sf2, &f4, &f2);
+  run(sf1, &f1, 0);
+  printf("  RK4 auto: dt %.4g s, wall min %.3f s median %.3f s; ros2 auto: dt %.4g s, wall min "
+         "%.3f s median %.3f s\n  ros2 / RK4 auto speed-up %.2f (min), %.2f (median); vs RK4 1 ms "
+         "(%.3f s): RK4 auto E_max %+.3f%%, ros2 E_max %+.3f%%, P_max %+.3f%%\n",
+         f4.dt, min3(f4.wall), med3(f4.wall), f2.dt, min3(f2.wall), med3(f2.wall),
+         min3(f4.wall) / min3(f2.wall), med3(f4.wall) / med3(f2.wall), f1.wall[0],
+         100.0 * (f4.e_max / f1.e_max - 1.0), 100.0 * (f2.e_max / f1.e_max - 1.0),
+         100.0 * (f2.p_max / f1.p_max - 1.0));
+  api_scenario_free(sf4);
+  api_scenario_free(sf2);
+  api_scenario_free(sf1);
   api_scenario_free(s1);
   api_scenario_free(sa);
   api_scenario_free(sn);
