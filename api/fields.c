@@ -227,18 +227,28 @@ static void describe(const api_row *f, char *buf, size_t len) {
   case API_T_NUM:
   case API_T_INT:
   case API_T_LONG:
-  case API_T_U64:
+  case API_T_U64: {
+    const char *what = f->type == API_T_NUM ? "a number" : "an integer";
+    const char *gt = (f->flags & API_LO_OPEN) ? ">" : ">=",
+               *lt = (f->flags & API_HI_OPEN) ? "<" : "<=";
     api_fmt_num(lo, sizeof lo, f->lo);
     api_fmt_num(hi, sizeof hi, f->hi);
-    snprintf(buf, len, "%s %s %s and %s %s (%s)", f->type == API_T_NUM ? "a number" : "an integer",
-             (f->flags & API_LO_OPEN) ? ">" : ">=", lo, (f->flags & API_HI_OPEN) ? "<" : "<=", hi,
-             f->unit);
+    if (isinf(f->lo) && isinf(f->hi)) /* unbounded: only finite */
+      snprintf(buf, len, "%s (%s)", what, f->unit);
+    else if (isinf(f->lo))
+      snprintf(buf, len, "%s %s %s (%s)", what, lt, hi, f->unit);
+    else if (isinf(f->hi))
+      snprintf(buf, len, "%s %s %s (%s)", what, gt, lo, f->unit);
+    else
+      snprintf(buf, len, "%s %s %s and %s %s (%s)", what, gt, lo, lt, hi, f->unit);
     break;
+  }
   case API_T_BOOL:
     snprintf(buf, len, "true or false");
     break;
   case API_T_STR:
-    snprintf(buf, len, "a string of at most %zu characters", f->size - 1);
+    snprintf(buf, len, "a %sstring of at most %zu characters",
+             (f->flags & API_NONEMPTY) ? "non-empty " : "", f->size - 1);
     break;
   case API_T_NAME:
     snprintf(buf, len, "a name of 1 to %zu characters from A-Z a-z 0-9 _ -", f->size - 1);
@@ -272,8 +282,8 @@ static int in_range(const api_row *f, double v) {
   return 1;
 }
 
-void api_fields_value(api_errors *e, const api_row *f, const cJSON *it, const char *ptr,
-                      void *dst) {
+/* api_fields_value; 1 when the value is valid */
+static int value(api_errors *e, const api_row *f, const cJSON *it, const char *ptr, void *dst) {
   char d[200], got[48];
   describe(f, d, sizeof d);
   char *p = f->off == API_NO_OFF ? NULL : (char *)dst + f->off;
@@ -284,23 +294,23 @@ void api_fields_value(api_errors *e, const api_row *f, const cJSON *it, const ch
   case API_T_U64: {
     if (!cJSON_IsNumber(it)) {
       api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return;
+      return 0;
     }
     double v = it->valuedouble;
     if (!isfinite(v)) {
       api_errors_add(e, ptr, "must be %s; got a non-finite number", d);
-      return;
+      return 0;
     }
     api_fmt_num(got, sizeof got, v);
     if (f->type != API_T_NUM && v != floor(v)) {
       api_errors_add(e, ptr, "must be %s; got %s, not an integer", d, got);
-      return;
+      return 0;
     }
     if (!in_range(f, v)) {
       api_errors_add(e, ptr, "must be %s; got %s", d, got);
-      return;
+      return 0;
     }
-    if (!p) return;
+    if (!p) return 1;
     if (f->type == API_T_NUM) {
       double x = v * (f->scale != 0.0 ? f->scale : 1.0);
       memcpy(p, &x, sizeof x);
@@ -314,58 +324,73 @@ void api_fields_value(api_errors *e, const api_row *f, const cJSON *it, const ch
       unsigned long long x = (unsigned long long)v;
       memcpy(p, &x, sizeof x);
     }
-    return;
+    return 1;
   }
   case API_T_BOOL: {
     if (!cJSON_IsBool(it)) {
       api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return;
+      return 0;
     }
     int x = cJSON_IsTrue(it) ? 1 : 0;
     if (p) memcpy(p, &x, sizeof x);
-    return;
+    return 1;
   }
   case API_T_STR:
   case API_T_NAME: {
     if (!cJSON_IsString(it) || !it->valuestring) {
       api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return;
+      return 0;
     }
     size_t n = strlen(it->valuestring);
-    if (f->type == API_T_NAME ? !api_is_name(it->valuestring, f->size - 1) : n > f->size - 1) {
+    if (f->type == API_T_NAME ? !api_is_name(it->valuestring, f->size - 1)
+                              : n > f->size - 1 || (n == 0 && (f->flags & API_NONEMPTY))) {
       api_errors_add(e, ptr, "must be %s; got %zu characters \"%.48s%s\"", d, n, it->valuestring,
                      n > 48 ? "..." : "");
-      return;
+      return 0;
     }
     if (p) memcpy(p, it->valuestring, n + 1);
-    return;
+    return 1;
   }
   case API_T_ENUM:
   case API_T_INTEGRATOR: {
     if (!cJSON_IsString(it) || !it->valuestring) {
       api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return;
+      return 0;
     }
     if (f->type == API_T_INTEGRATOR) {
       const sim_integrator_type *t = sim_integrator_find(it->valuestring);
       if (t) {
         if (p) memcpy(p, &t, sizeof t);
-        return;
+        return 1;
       }
     } else {
       for (int i = 0; i < f->n_names; i++) {
         if (f->names[i][0] && strcmp(f->names[i], it->valuestring) == 0) {
           if (p) memcpy(p, &i, sizeof i);
-          return;
+          return 1;
         }
       }
     }
     api_errors_add(e, ptr, "must be %s; got \"%.48s\"", d, it->valuestring);
-    return;
+    return 0;
   }
   case API_T_OBJECT:
-    return;
+    return 1;
   }
+  return 0;
+}
+
+void api_fields_value(api_errors *e, const api_row *f, const cJSON *it, const char *ptr,
+                      void *dst) {
+  value(e, f, it, ptr, dst);
+}
+
+int api_fields_value_in(api_errors *e, const api_row *f, double lo, double hi, const cJSON *it,
+                        const char *ptr, void *dst) {
+  api_row r = *f;
+  r.lo = lo;
+  r.hi = hi;
+  return value(e, &r, it, ptr, dst);
 }
 
 /* ---- one object ---- */
@@ -394,7 +419,7 @@ int api_fields_object(api_errors *e, const cJSON *obj, const char *ptr, const ap
         const api_row *r = api_table_row(t, i, &off);
         if (r) api_append(allowed, sizeof allowed, ", ", r->key);
       }
-      api_errors_add(e, p, "unknown key; allowed: %s", allowed);
+      api_errors_add(e, p, "%s; allowed: %s", t->unknown ? t->unknown : "unknown key", allowed);
       continue;
     }
     if (found[k]) {
@@ -410,7 +435,10 @@ int api_fields_object(api_errors *e, const cJSON *obj, const char *ptr, const ap
     if (r && !found[i] && api_table_required(t, i)) {
       char p[API_POINTER_MAX];
       api_pointer_key(p, ptr, r->key);
-      api_errors_add(e, p, "is required");
+      if (r->hint)
+        api_errors_add(e, p, "is required: %s", r->hint);
+      else
+        api_errors_add(e, p, "is required");
     }
   }
   for (int i = 0; i < n; i++) {

@@ -60,10 +60,11 @@ typedef enum {
 } api_type;
 
 enum {
-  API_LO_OPEN = 1, /* the lower bound is excluded */
-  API_HI_OPEN = 2, /* the upper bound is excluded */
-  API_REQ = 4,     /* the key must be present */
-  API_HAS_DEF = 8  /* def (or sdef) is the documented default */
+  API_LO_OPEN = 1,  /* the lower bound is excluded */
+  API_HI_OPEN = 2,  /* the upper bound is excluded */
+  API_REQ = 4,      /* the key must be present */
+  API_HAS_DEF = 8,  /* def (or sdef) is the documented default */
+  API_NONEMPTY = 16 /* API_T_STR: at least one character */
 };
 #define API_NO_OFF ((size_t)-1) /* validate only: not stored */
 
@@ -85,6 +86,7 @@ typedef struct api_row {
   const struct api_table *child; /* API_T_OBJECT: walked into the member at off, or NULL */
   /* API_T_OBJECT: checks the member it (at ptr) itself and stores into the table's target */
   void (*handler)(api_errors *e, const cJSON *it, const char *ptr, void *target);
+  const char *hint; /* what a missing required key should be: "is required: <hint>", or NULL */
 } api_row;
 
 /* A table: its own rows, after those of an optional base table (a shared one of
@@ -98,6 +100,7 @@ typedef struct api_table {
   const struct api_table *base;
   size_t base_off;
   const unsigned char *base_mask;
+  const char *unknown; /* the error of a key not in the table ("unknown key" when NULL) */
 } api_table;
 
 enum { API_IN = 1, API_IN_REQ = 3 };
@@ -172,7 +175,8 @@ void api_append(char *buf, size_t len, const char *sep, const char *s);
  * reported at "" with the byte, line and column. Returns the tree (cJSON_Delete) or NULL. */
 cJSON *api_fields_parse_json(const char *text, size_t len, api_errors *e);
 
-/* Checks one value against row f and stores it at f->off in dst (unless API_NO_OFF). */
+/* Checks one value against row f and stores it at f->off in dst (unless API_NO_OFF). Bounds
+ * of numbers may be infinite: an unbounded side is left out of the error text. */
 void api_fields_value(api_errors *e, const api_row *f, const cJSON *it, const char *ptr, void *dst);
 
 /* Walks the object obj (at ptr) against t into dst: unknown and duplicate keys, scalar
@@ -192,6 +196,11 @@ int api_fields_count(const cJSON *arr, int cap);
 typedef void (*api_each_fn)(void *user, const cJSON *item, const char *ptr, int i);
 int api_fields_array(api_errors *e, const cJSON *arr, const char *ptr, int min, int max,
                      const char *what, api_each_fn each, void *user);
+
+/* api_fields_value with the bounds lo..hi of numbers in place of f's (a limit known only at
+ * run time, e.g. the service's runs per batch); 1 when the value is valid (and stored). */
+int api_fields_value_in(api_errors *e, const api_row *f, double lo, double hi, const cJSON *it,
+                        const char *ptr, void *dst);
 
 /* each(user, item, pointer, i) for the first n items of arr (pointer ptr/i) */
 void api_fields_each(const cJSON *arr, const char *ptr, int n, api_each_fn each, void *user);
