@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -66,6 +67,55 @@ void test_server_stop(test_server *t) {
   snprintf(cmd, sizeof cmd, "rm -rf %s", t->dir);
   if (!t->keep_dir && system(cmd) != 0) print_error("could not remove %s\n", t->dir);
   free(t);
+}
+
+pid_t test_server_fork(const server_config *cfg) {
+  int pfd[2];
+  assert_int_equal(pipe(pfd), 0);
+  pid_t pid = fork();
+  assert_true(pid >= 0);
+  if (pid == 0) { /* the server that will die */
+    close(pfd[0]);
+    server *s = NULL;
+    char err[256];
+    if (server_start(cfg, &s, err, sizeof err)) _exit(3);
+    int p = server_port(s);
+    if (write(pfd[1], &p, sizeof p) != (ssize_t)sizeof p) _exit(4);
+    for (;;)
+      pause();
+  }
+  close(pfd[1]);
+  int p = 0;
+  assert_int_equal(read(pfd[0], &p, sizeof p), (ssize_t)sizeof p);
+  close(pfd[0]);
+  port = p;
+  return pid;
+}
+
+void test_browser(const char *script) {
+  const char *bin = getenv("AEROTETHER_BIN");
+  if (!bin) bin = "build/aerotether";
+  if (system("command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null "
+             "2>&1") != 0) {
+    print_message("      SKIP: chromium is not installed (apt-get install chromium)\n");
+    skip();
+  }
+  if (access(bin, X_OK) != 0) {
+    print_message("      SKIP: %s is not built\n", bin);
+    skip();
+  }
+  char cmd[512];
+  if (script)
+    snprintf(cmd, sizeof cmd, "BROWSER_SCRIPT=%s sh tests/browser/dashboard.sh %s", script, bin);
+  else
+    snprintf(cmd, sizeof cmd, "sh tests/browser/dashboard.sh %s", bin);
+  int rc = system(cmd);
+  int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
+  if (code == 77) {
+    print_message("      SKIP: the browser test could not start chromium\n");
+    skip();
+  }
+  assert_int_equal(code, 0);
 }
 
 static const char tether_fmt[] =

@@ -6,6 +6,7 @@
 #define TESTS_HTTP_CLIENT_H
 
 #include <stddef.h>
+#include <sys/types.h>
 
 #include <cjson/cJSON.h>
 
@@ -35,6 +36,16 @@ void test_server_restart(test_server *t);
 void test_server_halt(test_server *t);
 /* Stops the server (if running), removes the data directory and frees t (NULL: nothing). */
 void test_server_stop(test_server *t);
+/* Starts a server on cfg in a forked child process (the one a test kills with SIGKILL:
+ * nothing of it is shut down cleanly) and sets port to its port. Returns the child's pid;
+ * the child serves until it is killed. */
+pid_t test_server_fork(const server_config *cfg);
+
+/* Runs tests/browser/dashboard.sh (with BROWSER_SCRIPT=script unless script is NULL: the
+ * dashboard's own walk) in headless Chromium against $AEROTETHER_BIN or build/aerotether.
+ * Skips the test when Chromium or the binary is missing, or Chromium cannot start (exit
+ * 77); else asserts exit 0. */
+void test_browser(const char *script);
 
 /* A balloon on one tether of elements elements, 100 m, in a 5 m/s power-law wind, named
  * name; sim_extra is appended to the "simulation" object (e.g. ",\"initial\":\"as_given\"",

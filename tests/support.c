@@ -88,3 +88,29 @@ const char *support_loadavg(void) {
   fclose(f);
   return buf;
 }
+
+void support_expect_body_error(const char *path, int point, const char *key, const char *value,
+                               const char *pointer, const char *fragment) {
+  cJSON *doc = support_load_json(path);
+  cJSON *body =
+      cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "points"), point), "body");
+  assert_non_null(body);
+  cJSON *v = cJSON_Parse(value);
+  assert_non_null(v);
+  if (cJSON_GetObjectItem(body, key))
+    cJSON_ReplaceItemInObject(body, key, v);
+  else
+    cJSON_AddItemToObject(body, key, v);
+  char *text = cJSON_PrintUnformatted(doc);
+  api_scenario *s = NULL;
+  api_errors e;
+  assert_int_equal(api_scenario_parse(text, strlen(text), &s, &e), -1);
+  int hit = 0;
+  for (int k = 0; k < e.n; k++) {
+    print_message("    %s: %s\n", e.items[k].pointer, e.items[k].message);
+    hit |= strcmp(e.items[k].pointer, pointer) == 0 && strstr(e.items[k].message, fragment) != NULL;
+  }
+  assert_true(hit);
+  free(text);
+  cJSON_Delete(doc);
+}

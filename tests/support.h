@@ -35,6 +35,11 @@ void support_release(struct sim_model *m, struct sim_data *d);
 struct cJSON *support_load_json(const char *path);
 /* A scenario from a JSON document, asserting that it is valid (its errors are printed). */
 struct api_scenario *support_parse_doc(const struct cJSON *doc);
+/* One bad value in an example's body: member key of points[point].body of the scenario in
+ * the file at path is set to the JSON text value (replaced, or added), and the scenario must
+ * fail with an error at pointer whose message contains fragment (every error is printed). */
+void support_expect_body_error(const char *path, int point, const char *key, const char *value,
+                               const char *pointer, const char *fragment);
 
 /* The machine's load averages ("1.23 0.98 0.50"), for timing figures; a static buffer. */
 const char *support_loadavg(void);

@@ -320,25 +320,9 @@ static void test_scenario_keys(void **state) {
        "2 numbers"},
       {"{\"air_fraction\": 0.2, \"slosh\": 1}", "/points/1/body/ballonet/slosh", "unknown key"},
   };
-  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-    cJSON *doc = support_load_json("api/examples/tcom365-ballonet.json");
-    cJSON *body =
-        cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "points"), 1), "body");
-    cJSON_ReplaceItemInObject(body, "ballonet", cJSON_Parse(bad[i].ballonet));
-    char *text = cJSON_PrintUnformatted(doc);
-    api_scenario *s = NULL;
-    api_errors e;
-    assert_int_equal(api_scenario_parse(text, strlen(text), &s, &e), -1);
-    int hit = 0;
-    for (int k = 0; k < e.n; k++) {
-      print_message("    %s: %s\n", e.items[k].pointer, e.items[k].message);
-      hit |= strcmp(e.items[k].pointer, bad[i].pointer) == 0 &&
-             strstr(e.items[k].message, bad[i].fragment) != NULL;
-    }
-    assert_true(hit);
-    free(text);
-    cJSON_Delete(doc);
-  }
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+    support_expect_body_error("api/examples/tcom365-ballonet.json", 1, "ballonet", bad[i].ballonet,
+                              bad[i].pointer, bad[i].fragment);
 }
 
 /* The example: its statics, a short run, the channel and the pressure height margin. */

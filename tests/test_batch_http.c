@@ -45,49 +45,25 @@ static char *sweep(const char *name, double duration, int n_speeds) {
   return t;
 }
 
-typedef struct fixture {
-  server *srv;
-  char dir[64];
-} fixture;
-
-static server_config test_config(const char *dir) {
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = dir;
+/* The batch tests' server: 2 workers, 32 queued runs, progress every 0.05 s, one render
+ * thread (the rest: test_server_config). */
+static server_config batch_config(void) {
+  server_config cfg = test_server_config();
   cfg.workers = 2;
   cfg.queue_max = 32;
-  cfg.heartbeat_s = 0.3;
   cfg.progress_interval_s = 0.05;
-  cfg.http_threads = 2;
   cfg.render_threads = 1;
   return cfg;
 }
 
-static void start(fixture *f, const server_config *cfg) {
-  char err[256] = "";
-  int rc = server_start(cfg, &f->srv, err, sizeof err);
-  if (rc) print_error("server_start: %s\n", err);
-  assert_int_equal(rc, 0);
-  port = server_port(f->srv);
-}
-
 static int setup(void **state) {
-  fixture *f = calloc(1, sizeof *f);
-  snprintf(f->dir, sizeof f->dir, "/tmp/aerotether-bhttp-XXXXXX");
-  assert_non_null(mkdtemp(f->dir));
-  server_config cfg = test_config(f->dir);
-  start(f, &cfg);
-  *state = f;
+  server_config cfg = batch_config();
+  *state = test_server_start("bhttp", &cfg);
   return 0;
 }
 
 static int teardown(void **state) {
-  fixture *f = *state;
-  server_stop(f->srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", f->dir);
-  if (system(cmd) != 0) print_error("could not remove %s\n", f->dir);
-  free(f);
+  test_server_stop(*state);
   return 0;
 }
 
@@ -345,15 +321,13 @@ static void test_cancel_and_fairness(void **state) {
 /* kill -9 and a clean restart, each in the middle of a batch: afterwards the batch ends with
  * every run succeeded exactly once. */
 static void test_restart_and_kill9(void **state) {
-  fixture *f = *state;
-  server_stop(f->srv);
-  f->srv = NULL;
+  test_server *f = *state;
+  test_server_halt(f);
   for (int mode = 0; mode < 2; mode++) {
     char id[64];
     char *body = sweep(mode ? "kill9" : "restart", 300.0, 4); /* 8 runs */
     if (mode == 0) {
-      server_config cfg = test_config(f->dir);
-      start(f, &cfg);
+      test_server_restart(f);
       submit_batch(body, id);
       double t0 = now_s();
       cJSON *st = NULL;
@@ -364,29 +338,9 @@ static void test_restart_and_kill9(void **state) {
         usleep(20000);
       }
       cJSON_Delete(st);
-      server_stop(f->srv); /* the running runs go back to the queue */
-      f->srv = NULL;
+      test_server_halt(f); /* the running runs go back to the queue */
     } else {
-      int pfd[2];
-      assert_int_equal(pipe(pfd), 0);
-      pid_t pid = fork();
-      assert_true(pid >= 0);
-      if (pid == 0) {
-        close(pfd[0]);
-        server_config cfg = test_config(f->dir);
-        server *s = NULL;
-        char err[256];
-        if (server_start(&cfg, &s, err, sizeof err)) _exit(3);
-        int p = server_port(s);
-        if (write(pfd[1], &p, sizeof p) != (ssize_t)sizeof p) _exit(4);
-        for (;;)
-          pause();
-      }
-      close(pfd[1]);
-      int p = 0;
-      assert_int_equal(read(pfd[0], &p, sizeof p), (ssize_t)sizeof p);
-      close(pfd[0]);
-      port = p;
+      pid_t pid = test_server_fork(&f->cfg);
       submit_batch(body, id);
       double t0 = now_s();
       for (;;) {
@@ -399,8 +353,7 @@ static void test_restart_and_kill9(void **state) {
       kill(pid, SIGKILL);
       waitpid(pid, NULL, 0);
     }
-    server_config cfg = test_config(f->dir);
-    start(f, &cfg);
+    test_server_restart(f);
     assert_true(batch_wait(id, "succeeded", 120) >= 0);
     cJSON *st = get_json(id, "");
     assert_int_equal(runs_field(st, "succeeded"), 8);
@@ -422,10 +375,7 @@ static void test_restart_and_kill9(void **state) {
     }
     assert_int_equal(i, 8);
     cJSON_Delete(table);
-    if (mode == 0) {
-      server_stop(f->srv);
-      f->srv = NULL;
-    }
+    if (mode == 0) test_server_halt(f);
     free(body);
   }
 }
@@ -475,26 +425,7 @@ static void test_monte_carlo_and_search(void **state) {
  * tests/browser/dashboard.sh's server). Skipped when Chromium is not installed. */
 static void test_batch_page_in_browser(void **state) {
   (void)state;
-  const char *bin = getenv("AEROTETHER_BIN");
-  if (!bin) bin = "build/aerotether";
-  if (system("command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null "
-             "2>&1") != 0) {
-    print_message("      SKIP: chromium is not installed (apt-get install chromium)\n");
-    skip();
-  }
-  if (access(bin, X_OK) != 0) {
-    print_message("      SKIP: %s is not built\n", bin);
-    skip();
-  }
-  char cmd[512];
-  snprintf(cmd, sizeof cmd, "BROWSER_SCRIPT=batch.py sh tests/browser/dashboard.sh %s", bin);
-  int rc = system(cmd);
-  int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
-  if (code == 77) {
-    print_message("      SKIP: the browser test could not start chromium\n");
-    skip();
-  }
-  assert_int_equal(code, 0);
+  test_browser("batch.py");
 }
 
 int main(void) {

@@ -176,25 +176,9 @@ static void test_scenario_keys(void **state) {
       {"{\"superheat_series\": [[0]]}", "/points/1/body/gas/superheat_series/0", "[t_s, K]"},
       {"{\"heat\": 1}", "/points/1/body/gas/heat", "unknown key"},
   };
-  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-    cJSON *doc = support_load_json("api/examples/tcom365-ballonet.json");
-    cJSON *jb =
-        cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "points"), 1), "body");
-    cJSON_AddItemToObject(jb, "gas", cJSON_Parse(bad[i].gas));
-    char *text = cJSON_PrintUnformatted(doc);
-    api_scenario *s = NULL;
-    api_errors e;
-    assert_int_equal(api_scenario_parse(text, strlen(text), &s, &e), -1);
-    int hit = 0;
-    for (int k = 0; k < e.n; k++) {
-      print_message("    %s: %s\n", e.items[k].pointer, e.items[k].message);
-      hit |= strcmp(e.items[k].pointer, bad[i].pointer) == 0 &&
-             strstr(e.items[k].message, bad[i].fragment) != NULL;
-    }
-    assert_true(hit);
-    free(text);
-    cJSON_Delete(doc);
-  }
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+    support_expect_body_error("api/examples/tcom365-ballonet.json", 1, "gas", bad[i].gas,
+                              bad[i].pointer, bad[i].fragment);
 }
 
 int main(void) {

@@ -824,26 +824,8 @@ static void test_kill9_recovery(void **state) {
   fixture *f = *state;
   server_stop(f->srv);
   f->srv = NULL;
-  int pfd[2];
-  assert_int_equal(pipe(pfd), 0);
-  pid_t pid = fork();
-  assert_true(pid >= 0);
-  if (pid == 0) { /* the server that will die */
-    close(pfd[0]);
-    server_config cfg = test_config(f->dir);
-    server *s = NULL;
-    char err[256];
-    if (server_start(&cfg, &s, err, sizeof err)) _exit(3);
-    int p = server_port(s);
-    if (write(pfd[1], &p, sizeof p) != (ssize_t)sizeof p) _exit(4);
-    for (;;)
-      pause();
-  }
-  close(pfd[1]);
-  int p = 0;
-  assert_int_equal(read(pfd[0], &p, sizeof p), (ssize_t)sizeof p);
-  close(pfd[0]);
-  port = p;
+  server_config doomed = test_config(f->dir); /* the server that will die */
+  pid_t pid = test_server_fork(&doomed);
   char *slow = scenario("killed", 50000.0, 0.1);
   char id[64];
   submit(slow, id);

@@ -482,26 +482,7 @@ static void test_openapi_documents_route(void **state) {
  * passed) when Chromium is not installed. */
 static void test_dashboard_in_browser(void **state) {
   (void)state;
-  const char *bin = getenv("AEROTETHER_BIN");
-  if (!bin) bin = "build/aerotether";
-  if (system("command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null "
-             "2>&1") != 0) {
-    print_message("      SKIP: chromium is not installed (apt-get install chromium)\n");
-    skip();
-  }
-  if (access(bin, X_OK) != 0) {
-    print_message("      SKIP: %s is not built\n", bin);
-    skip();
-  }
-  char cmd[512];
-  snprintf(cmd, sizeof cmd, "sh tests/browser/dashboard.sh %s", bin);
-  int rc = system(cmd);
-  int code = WIFEXITED(rc) ? WEXITSTATUS(rc) : 1;
-  if (code == 77) {
-    print_message("      SKIP: the browser test could not start chromium\n");
-    skip();
-  }
-  assert_int_equal(code, 0);
+  test_browser(NULL);
 }
 
 int main(void) {
