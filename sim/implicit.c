@@ -331,21 +331,56 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   return n == 0 || cholesky(S, n) ? 0 : SIM_EDIVERGED;
 }
 
+/* y (3) = A (3 x n) x; y (n) = A^T x (x 3), A row major, n = 3 or 6 (each unrolled). */
+#define MV_BODY(N)                                                                                 \
+  for (int i = 0; i < 3; i++) {                                                                    \
+    double t = 0.0;                                                                                \
+    for (int k = 0; k < (N); k++)                                                                  \
+      t += a[i * (N) + k] * x[k];                                                                  \
+    y[i] = t;                                                                                      \
+  }
+#define TMV_BODY(N)                                                                                \
+  for (int k = 0; k < (N); k++)                                                                    \
+    y[k] = a[k] * x[0] + a[(N) + k] * x[1] + a[2 * (N) + k] * x[2];
+
+static inline void mvn(const double *restrict a, const double *restrict x, double *restrict y,
+                       int n) {
+  if (n == 3) {
+    MV_BODY(3)
+  } else {
+    MV_BODY(6)
+  }
+}
+
+static inline void tmvn(const double *restrict a, const double *restrict x, double *restrict y,
+                        int n) {
+  if (n == 3) {
+    TMV_BODY(3)
+  } else {
+    TMV_BODY(6)
+  }
+}
+#undef MV_BODY
+#undef TMV_BODY
+
+/* ku = gamma h K_e (x_b - x_a) of element e (imp_el). */
+static inline void el_ku(const double *e, const double *xa, const double *xb, double gh,
+                         double ku[3]) {
+  const double u0 = xb[0] - xa[0], u1 = xb[1] - xa[1], u2 = xb[2] - xa[2];
+  const double qu = e[0] * u0 + e[1] * u1 + e[2] * u2, a = gh * e[3] * qu, b = gh * e[4];
+  ku[0] = a * e[0] + b * u0;
+  ku[1] = a * e[1] + b * u1;
+  ku[2] = a * e[2] + b * u2;
+}
+
 void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   const double gh = SIM_ROS2_GAMMA * h;
   const int nf = m->n_free;
   const hubs H = hubs_of(m, d);
   double *rx = r, *rv = r + 3 * nf;
-  /* b = M r_v - gamma h K r_x: interior nodes into their c slots, hubs into H.b; the hubs'
-     r_x (a rigid body's rotation 2 R (q* (x) r_q)_vec, inertial) into H.x */
-  for (int i = 0; i < nf; i++) {
-    if (m->hub_of[i] >= 0) continue;
-    double *b = d->imp_node + SIM_IMP_NODE * i + 45;
-    const double mi = b[3];
-    b[0] = mi * rv[3 * i];
-    b[1] = mi * rv[3 * i + 1];
-    b[2] = mi * rv[3 * i + 2];
-  }
+  static const double zero[6] = {0, 0, 0, 0, 0, 0};
+  /* the hubs: b = M a (a rigid body's (a_O, R r_omega)), and their r_x (a rigid body's rotation
+     2 R (q* (x) r_q)_vec, inertial) into H.x while the right-hand side is built */
   for (int hh = 0; hh < m->n_hubs; hh++) {
     const int o = m->hub_off[hh], node = m->hub_node[hh], rr = m->hub_rigid[hh];
     const double *R = H.hub + 45 * hh, *M = R + 9;
@@ -371,75 +406,77 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
     }
     mul(M, acc, H.b + o, 6, 6, 1);
   }
+  /* per line, one pass from end a to end b: the right-hand side M r_v - gamma h K r_x of its
+     interior nodes (into their c slots) and of its end hubs, each node eliminated as soon as
+     its c is complete (onto the next node and hub a) */
   for (int l = 0; l < m->n_lines; l++) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
     const double *Ta = H.T + 36 * l, *Tb = Ta + 18;
     const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
     const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    for (int j = 0; j < ne; j++) {
-      const double *e = d->imp_el + SIM_IMP_EL * (e0 + j);
-      if (e[3] == 0.0 && e[4] == 0.0) continue;
-      const sim_element *el = &d->elements[e0 + j];
-      double ua[3] = {0, 0, 0}, ub[3] = {0, 0, 0}, ku[3];
-      if (j > 0)
-        memcpy(ua, rx + 3 * el->a, sizeof ua);
-      else if (ha >= 0)
-        mul(Ta, H.x + m->hub_off[ha], ua, 3, da, 1);
-      if (j < ne - 1)
-        memcpy(ub, rx + 3 * el->b, sizeof ub);
-      else if (hb >= 0)
-        mul(Tb, H.x + m->hub_off[hb], ub, 3, db, 1);
-      const double u[3] = {ub[0] - ua[0], ub[1] - ua[1], ub[2] - ua[2]};
-      const double qu = e[0] * u[0] + e[1] * u[1] + e[2] * u[2];
-      for (int i = 0; i < 3; i++)
-        ku[i] = gh * (e[3] * qu * e[i] + e[4] * u[i]);
-      if (j > 0) {
-        double *c = d->imp_node + SIM_IMP_NODE * el->a + 45;
-        for (int i = 0; i < 3; i++)
-          c[i] += ku[i];
-      } else if (ha >= 0) {
-        double t[6];
-        tmul3(Ta, ku, t, da, 1);
+    double *bha = ha >= 0 ? H.b + m->hub_off[ha] : NULL,
+           *bhb = hb >= 0 ? H.b + m->hub_off[hb] : NULL;
+    double xa_end[3], xb_end[3], ku[3], t[6];
+    if (ha >= 0)
+      mvn(Ta, H.x + m->hub_off[ha], xa_end, da);
+    else
+      memcpy(xa_end, zero, sizeof xa_end);
+    if (hb >= 0)
+      mvn(Tb, H.x + m->hub_off[hb], xb_end, db);
+    else
+      memcpy(xb_end, zero, sizeof xb_end);
+    const double *e = d->imp_el + SIM_IMP_EL * e0;
+    if (ne == 1) {
+      el_ku(e, xa_end, xb_end, gh, ku);
+      if (bha) {
+        tmvn(Ta, ku, t, da);
         for (int i = 0; i < da; i++)
-          H.b[m->hub_off[ha] + i] += t[i];
+          bha[i] += t[i];
       }
-      if (j < ne - 1) {
-        double *c = d->imp_node + SIM_IMP_NODE * el->b + 45;
-        for (int i = 0; i < 3; i++)
-          c[i] -= ku[i];
-      } else if (hb >= 0) {
-        double t[6];
-        tmul3(Tb, ku, t, db, 1);
+      if (bhb) {
+        tmvn(Tb, ku, t, db);
         for (int i = 0; i < db; i++)
-          H.b[m->hub_off[hb] + i] -= t[i];
+          bhb[i] -= t[i];
       }
+      continue;
     }
-  }
-  /* forward elimination along every line onto its hubs */
-  for (int l = 0; l < m->n_lines; l++) {
-    const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
-    const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
-    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
+    int node = d->elements[e0 + 1].a;
+    double *c = d->imp_node + SIM_IMP_NODE * node + 45;
+    el_ku(e, xa_end, rx + 3 * node, gh, ku);
+    for (int i = 0; i < 3; i++)
+      c[i] = c[3] * rv[3 * node + i] - ku[i];
+    if (bha) {
+      tmvn(Ta, ku, t, da);
+      for (int i = 0; i < da; i++)
+        bha[i] += t[i];
+    }
     for (int j = 1; j < ne; j++) {
-      const double *f = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j].a, *U = f + 9, *V = f + 27,
-                   *c = f + 45;
-      double t[6];
-      if (ha >= 0) {
-        tmul3(V, c, t, da, 1);
+      const double *f = c - 45, *U = f + 9, *V = f + 27;
+      const int last = j == ne - 1;
+      const int next = last ? -1 : d->elements[e0 + j + 1].a;
+      el_ku(e + SIM_IMP_EL * j, rx + 3 * node, last ? xb_end : rx + 3 * next, gh, ku);
+      for (int i = 0; i < 3; i++)
+        c[i] += ku[i];
+      if (bha) { /* eliminate the node: hub a */
+        tmvn(V, c, t, da);
         for (int i = 0; i < da; i++)
-          H.b[m->hub_off[ha] + i] -= t[i];
+          bha[i] -= t[i];
       }
-      if (j < ne - 1) {
-        double *cn = d->imp_node + SIM_IMP_NODE * d->elements[e0 + j + 1].a + 45;
-        tmul3(U, c, t, 3, 1);
+      if (!last) {
+        double *cn = d->imp_node + SIM_IMP_NODE * next + 45;
+        tmvn(U, c, t, 3);
         for (int i = 0; i < 3; i++)
-          cn[i] -= t[i];
-      } else if (hb >= 0) {
-        tmul3(U, c, t, db, 1);
+          cn[i] = cn[3] * rv[3 * next + i] - ku[i] - t[i];
+        node = next;
+        c = cn;
+      } else if (bhb) {
+        tmvn(Tb, ku, t, db);
         for (int i = 0; i < db; i++)
-          H.b[m->hub_off[hb] + i] -= t[i];
+          bhb[i] -= t[i];
+        tmvn(U, c, t, db);
+        for (int i = 0; i < db; i++)
+          bhb[i] -= t[i];
       }
     }
   }
@@ -449,25 +486,21 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
     const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
     const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
-    int dn = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    const double *xa = ha >= 0 ? H.x + m->hub_off[ha] : NULL;
-    const double *xn = hb >= 0 ? H.x + m->hub_off[hb] : NULL;
+    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
+    const double *xa = ha >= 0 ? H.x + m->hub_off[ha] : zero;
+    const double *xn = hb >= 0 ? H.x + m->hub_off[hb] : zero;
+    int dn = hb >= 0 ? db : 3;
+    const int dA = ha >= 0 ? da : 3;
     for (int j = ne - 1; j >= 1; j--) {
       const int node = d->elements[e0 + j].a;
       const double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27,
                    *c = f + 45;
-      double *x = rv + 3 * node, t[3];
-      mul3(Dinv, c, x, 1);
-      if (xn) {
-        mul(U, xn, t, 3, dn, 1);
-        for (int i = 0; i < 3; i++)
-          x[i] -= t[i];
-      }
-      if (xa) {
-        mul(V, xa, t, 3, da, 1);
-        for (int i = 0; i < 3; i++)
-          x[i] -= t[i];
-      }
+      double *x = rv + 3 * node, t1[3], t2[3] = {0, 0, 0}, t3[3] = {0, 0, 0};
+      mvn(Dinv, c, t1, 3);
+      if (xn != zero) mvn(U, xn, t2, dn);
+      if (ha >= 0) mvn(V, xa, t3, dA);
+      for (int i = 0; i < 3; i++)
+        x[i] = t1[i] - t2[i] - t3[i];
       xn = x;
       dn = 3;
     }

@@ -2,7 +2,9 @@
 #include <math.h>
 #include <string.h>
 
+#include "sim/implicit.h"
 #include "sim/integrate.h"
+#include "sim/system.h"
 #include "tests/models.h"
 #include "tests/support.h"
 
@@ -48,6 +50,68 @@ static void test_ros2_second_order(void **state) {
   check_order(&sim_integrator_ros2, 0.005, 1.8, 2.2);
 }
 
+/* The solve of sim/implicit.h inverts W = I - gamma h A exactly: for random r, W k = r to
+ * rounding, W applied from its definition (point masses: the LAR spherical network). */
+static void test_ros2_solve_inverts_w(void **state) {
+  (void)state;
+  sim_system_def def;
+  tm_lar_spherical(&def, 5.0);
+  sim_model *m = NULL;
+  sim_error err;
+  assert_int_equal(sim_model_create(&def, &m, &err), 0);
+  sim_data *d = sim_data_create(m);
+  const double h = 0.01, gh = SIM_ROS2_GAMMA * h;
+  const int n = m->n_state, nf = m->n_free;
+  for (int k = 0; k < 3 * nf; k++) /* move off the initial state a little */
+    d->y[k] += 1e-3 * sin(1.7 * k);
+  sim_derivative(m, d, 0.0, d->y, d->k[4]);
+  assert_int_equal(sim_implicit_factor(m, d, h), 0);
+  double *r = d->k[0], *k = d->k[1], *w = d->k[2];
+  unsigned long long st = 12345;
+  double rmax = 0.0;
+  for (int i = 0; i < n; i++) {
+    st = st * 6364136223846793005ull + 1442695040888963407ull;
+    r[i] = (double)(st >> 11) / 9007199254740992.0 - 0.5;
+    rmax = fmax(rmax, fabs(r[i]));
+  }
+  memcpy(k, r, sizeof(double) * (size_t)n);
+  sim_implicit_solve(m, d, h, k);
+  /* W k: x rows k_x - gh k_v; v rows k_v + gh M^-1 (K k_x + C k_v) */
+  for (int i = 0; i < 3 * nf; i++) {
+    w[i] = k[i] - gh * k[3 * nf + i];
+    w[3 * nf + i] = 0.0;
+  }
+  for (int e = 0; e < m->n_elements; e++) {
+    const double *q = d->imp_el + SIM_IMP_EL * e;
+    if (q[3] == 0.0 && q[4] == 0.0) continue;
+    const sim_element *el = &d->elements[e];
+    const int a = sim_node_carrier(m, el->a), b = sim_node_carrier(m, el->b);
+    double ux[3], uv[3];
+    for (int j = 0; j < 3; j++) {
+      ux[j] = (b >= 0 ? k[3 * b + j] : 0.0) - (a >= 0 ? k[3 * a + j] : 0.0);
+      uv[j] = (b >= 0 ? k[3 * nf + 3 * b + j] : 0.0) - (a >= 0 ? k[3 * nf + 3 * a + j] : 0.0);
+    }
+    const double qx = q[0] * ux[0] + q[1] * ux[1] + q[2] * ux[2];
+    const double qv = q[0] * uv[0] + q[1] * uv[1] + q[2] * uv[2];
+    for (int j = 0; j < 3; j++) {
+      const double f = q[3] * qx * q[j] + q[4] * ux[j] + el->cv * qv * q[j];
+      if (a >= 0) w[3 * nf + 3 * a + j] -= f;
+      if (b >= 0) w[3 * nf + 3 * b + j] += f;
+    }
+  }
+  double err_max = 0.0;
+  for (int i = 0; i < 3 * nf; i++) {
+    const double wv = k[3 * nf + i] + gh * d->inv_mass[i / 3] * w[3 * nf + i];
+    err_max = fmax(err_max, fabs(w[i] - r[i]));
+    err_max = fmax(err_max, fabs(wv - r[3 * nf + i]));
+  }
+  print_message("ros2 solve: max |W k - r| = %.3g (|r| <= %.3g)\n", err_max, rmax);
+  assert_true(err_max < 1e-9 * rmax);
+  sim_data_free(d);
+  sim_model_free(m);
+  tm_free(&def);
+}
+
 static void test_euler_first_order(void **state) {
   (void)state;
   check_order(&sim_integrator_euler, 0.002, 0.9, 1.1);
@@ -72,6 +136,7 @@ int main(void) {
       cmocka_unit_test(test_euler_first_order),
       cmocka_unit_test(test_semi_implicit_euler_first_order),
       cmocka_unit_test(test_ros2_second_order),
+      cmocka_unit_test(test_ros2_solve_inverts_w),
       cmocka_unit_test(test_find_by_name),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
