@@ -31,8 +31,8 @@
 
 #define SIM_ROS2_GAMMA 1.7071067811865475 /* 1 + 1/sqrt(2) (-) */
 #define SIM_ROS2_REFACTOR                                                                          \
-  4 /* steps one W serves while every element is taut (-): a W-method keeps its order with any     \
-       matrix; the tensions and directions it holds are then at most 3 steps old */
+  8 /* steps one W serves while every element is taut (-): a W-method keeps its order with any     \
+       matrix; the tensions and directions it holds are then at most 7 steps old */
 
 /* One ROS2 step of dt (s): advances d->t and d->y. Returns 0, or SIM_EDIVERGED when the
  * matrix is not positive definite (a non-finite state). */
