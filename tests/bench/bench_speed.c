@@ -168,21 +168,32 @@ int main(void) {
          min3(ra.wall) / min3(r2.wall), med3(ra.wall) / med3(r2.wall));
   api_scenario_free(s2);
   api_scenario_free(s20);
-  /* fine tethers: 80 elements each (issue 15 item 7: >= 3x faster than RK4 at equal accuracy) */
-  result f4, f2, f1;
+  /* fine tethers: 80 elements each (issue 15 item 7: >= 3x faster than RK4 at equal accuracy,
+     E_max within 1% of RK4 1 ms): RK4 at its automatic step against ros2 at its automatic step
+     and at 20 ms */
+  result f4, f2, f20, f1;
   api_scenario *sf4 = scenario_with(0.0, 1, "rk4", 80, 120.0),
                *sf2 = scenario_with(0.0, 1, "ros2", 80, 120.0),
+               *sf20 = scenario_with(0.02, 1, "ros2", 80, 120.0),
                *sf1 = scenario_with(1e-3, 1, "rk4", 80, 120.0);
   pair("LAR turbulent with 80 elements per tether, 120 s: RK4 auto vs ros2 auto (interleaved x3)",
        sf4, sf2, &f4, &f2);
+  pair("  ... and ros2 20 ms vs RK4 auto (interleaved x3)", sf20, sf4, &f20, &f4);
   run(sf1, &f1, 0);
   printf("  RK4 auto: dt %.4g s, wall min %.3f s median %.3f s; ros2 auto: dt %.4g s, wall min "
-         "%.3f s median %.3f s\n  ros2 / RK4 auto speed-up %.2f (min), %.2f (median); vs RK4 1 ms "
-         "(%.3f s): RK4 auto E_max %+.3f%%, ros2 E_max %+.3f%%, P_max %+.3f%%\n",
-         f4.dt, min3(f4.wall), med3(f4.wall), f2.dt, min3(f2.wall), med3(f2.wall),
-         min3(f4.wall) / min3(f2.wall), med3(f4.wall) / med3(f2.wall), f1.wall[0],
-         100.0 * (f4.e_max / f1.e_max - 1.0), 100.0 * (f2.e_max / f1.e_max - 1.0),
-         100.0 * (f2.p_max / f1.p_max - 1.0));
+         "%.3f s median %.3f s; ros2 20 ms: wall min %.3f s median %.3f s\n",
+         f4.dt, min3(f4.wall), med3(f4.wall), f2.dt, min3(f2.wall), med3(f2.wall), min3(f20.wall),
+         med3(f20.wall));
+  printf("  speed-up over RK4 auto: ros2 auto %.2f (min) %.2f (median), ros2 20 ms %.2f (min) %.2f "
+         "(median)\n",
+         min3(f4.wall) / min3(f2.wall), med3(f4.wall) / med3(f2.wall),
+         min3(f4.wall) / min3(f20.wall), med3(f4.wall) / med3(f20.wall));
+  printf("  vs RK4 1 ms (%.3f s): E_max RK4 auto %+.3f%%, ros2 auto %+.3f%%, ros2 20 ms %+.3f%%; "
+         "P_max %+.3f%%, %+.3f%%, %+.3f%%\n",
+         f1.wall[0], 100.0 * (f4.e_max / f1.e_max - 1.0), 100.0 * (f2.e_max / f1.e_max - 1.0),
+         100.0 * (f20.e_max / f1.e_max - 1.0), 100.0 * (f4.p_max / f1.p_max - 1.0),
+         100.0 * (f2.p_max / f1.p_max - 1.0), 100.0 * (f20.p_max / f1.p_max - 1.0));
+  api_scenario_free(sf20);
   api_scenario_free(sf4);
   api_scenario_free(sf2);
   api_scenario_free(sf1);
