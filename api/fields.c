@@ -282,10 +282,24 @@ static int in_range(const api_row *f, double v) {
   return 1;
 }
 
+/* The error "must be <what f accepts><tail>" at ptr; 0. The description is built here, on
+ * an error only (valid values are the common case). */
+static int fail(api_errors *e, const api_row *f, const char *ptr, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static int fail(api_errors *e, const api_row *f, const char *ptr, const char *fmt, ...) {
+  char d[200], tail[240];
+  describe(f, d, sizeof d);
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(tail, sizeof tail, fmt, ap);
+  va_end(ap);
+  api_errors_add(e, ptr, "must be %s%s", d, tail);
+  return 0;
+}
+
 /* api_fields_value; 1 when the value is valid */
 static int value(api_errors *e, const api_row *f, const cJSON *it, const char *ptr, void *dst) {
-  char d[200], got[48];
-  describe(f, d, sizeof d);
+  char got[48];
   char *p = f->off == API_NO_OFF ? NULL : (char *)dst + f->off;
   switch (f->type) {
   case API_T_NUM:
@@ -293,22 +307,19 @@ static int value(api_errors *e, const api_row *f, const cJSON *it, const char *p
   case API_T_LONG:
   case API_T_U64: {
     if (!cJSON_IsNumber(it)) {
-      api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return 0;
+      return fail(e, f, ptr, ", not %s", api_type_name(it));
     }
     double v = it->valuedouble;
     if (!isfinite(v)) {
-      api_errors_add(e, ptr, "must be %s; got a non-finite number", d);
-      return 0;
+      return fail(e, f, ptr, "; got a non-finite number");
     }
-    api_fmt_num(got, sizeof got, v);
     if (f->type != API_T_NUM && v != floor(v)) {
-      api_errors_add(e, ptr, "must be %s; got %s, not an integer", d, got);
-      return 0;
+      api_fmt_num(got, sizeof got, v);
+      return fail(e, f, ptr, "; got %s, not an integer", got);
     }
     if (!in_range(f, v)) {
-      api_errors_add(e, ptr, "must be %s; got %s", d, got);
-      return 0;
+      api_fmt_num(got, sizeof got, v);
+      return fail(e, f, ptr, "; got %s", got);
     }
     if (!p) return 1;
     if (f->type == API_T_NUM) {
@@ -328,8 +339,7 @@ static int value(api_errors *e, const api_row *f, const cJSON *it, const char *p
   }
   case API_T_BOOL: {
     if (!cJSON_IsBool(it)) {
-      api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return 0;
+      return fail(e, f, ptr, ", not %s", api_type_name(it));
     }
     int x = cJSON_IsTrue(it) ? 1 : 0;
     if (p) memcpy(p, &x, sizeof x);
@@ -338,15 +348,13 @@ static int value(api_errors *e, const api_row *f, const cJSON *it, const char *p
   case API_T_STR:
   case API_T_NAME: {
     if (!cJSON_IsString(it) || !it->valuestring) {
-      api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return 0;
+      return fail(e, f, ptr, ", not %s", api_type_name(it));
     }
     size_t n = strlen(it->valuestring);
     if (f->type == API_T_NAME ? !api_is_name(it->valuestring, f->size - 1)
                               : n > f->size - 1 || (n == 0 && (f->flags & API_NONEMPTY))) {
-      api_errors_add(e, ptr, "must be %s; got %zu characters \"%.48s%s\"", d, n, it->valuestring,
-                     n > 48 ? "..." : "");
-      return 0;
+      return fail(e, f, ptr, "; got %zu characters \"%.48s%s\"", n, it->valuestring,
+                  n > 48 ? "..." : "");
     }
     if (p) memcpy(p, it->valuestring, n + 1);
     return 1;
@@ -354,8 +362,7 @@ static int value(api_errors *e, const api_row *f, const cJSON *it, const char *p
   case API_T_ENUM:
   case API_T_INTEGRATOR: {
     if (!cJSON_IsString(it) || !it->valuestring) {
-      api_errors_add(e, ptr, "must be %s, not %s", d, api_type_name(it));
-      return 0;
+      return fail(e, f, ptr, ", not %s", api_type_name(it));
     }
     if (f->type == API_T_INTEGRATOR) {
       const sim_integrator_type *t = sim_integrator_find(it->valuestring);
@@ -371,8 +378,7 @@ static int value(api_errors *e, const api_row *f, const cJSON *it, const char *p
         }
       }
     }
-    api_errors_add(e, ptr, "must be %s; got \"%.48s\"", d, it->valuestring);
-    return 0;
+    return fail(e, f, ptr, "; got \"%.48s\"", it->valuestring);
   }
   case API_T_OBJECT:
     return 1;
