@@ -195,19 +195,9 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define WINDOW_TOL      0.002 /* rms error of the cached path's time interpolation / rms gust */
 #define WINDOW_TURN_MAX 1.5   /* the fastest line turns by at most this in one wind step (rad) */
 #define WINDOW_HEIGHTS  9 /* heights (geometric over the levels' range) the bound is checked at */
-#define CACHE_MOVE                                                                                 \
-  0.1 /* a node further than CACHE_MOVE / Omega_max from where its                                 \
-         cache was filled is re-evaluated (rad) */
-#define CACHE_DZ                                                                                   \
-  0.25 /* a node that has moved further than this vertically from where its cache was              \
-          filled is re-evaluated (m): half a height row */
-#define CACHE_MARGIN                                                                               \
-  0.25 /* how far outside its window (in windows) a node's shifted time may read by                \
-          linear extrapolation (-) */
-#define CACHE_C_MIN 0.1 /* below this convection speed the field is treated as fixed (m/s) */
-/* doubles per node: the window's line (value, slope: 3 + 3, read at every call), and the
- * point the node's window was filled at (P_N = 20, read once per window) */
-#define CACHE_NODE 26
+/* doubles per node: the window's line (value, slope: 3 + 3, read at every call), the value at
+ * the window's end (3), the position at the last window change and the velocity (3 + 3) */
+#define CACHE_NODE 15
 #define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
 enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE };
 
@@ -217,7 +207,8 @@ typedef struct gust_group {
   double dxi;     /* spacing (m) */
   double inv_dxi; /* 1 / spacing (1/m) */
   double q;       /* wavenumber quantum 2 pi / (n dxi) (rad/m) */
-  float *val;     /* levels x n x 4 (u, v, w, 0), normalised by sigma */
+  float *val;     /* n x levels x 4 (u, v, w, 0), normalised by sigma: an entry's levels
+                     adjacent, so a bilinear read touches two places */
 } gust_group;
 
 typedef struct gust_line {
@@ -261,7 +252,6 @@ struct sim_gust {
   size_t table_bytes;
   double dtw, inv_dtw; /* wind time step of the cached path (s), its inverse */
   double ramp_s;       /* the turbulence's ramp-in (s); 0 = none */
-  double cache_move;   /* re-evaluation distance of the cached path (m) */
 };
 
 static int is_pow2_ok(int64_t n) {
@@ -463,7 +453,7 @@ static int fill_group(sim_gust *g, int gi) {
         int64_t idx = (m * k) & G->mask;
         double c = ct[idx] * cp - stb[idx] * sp; /* cos(Omega xi_k + phi) */
         for (int l = 0; l < K; l++)
-          acc[((size_t)l * n + k) * 4 + j] += a[(size_t)l * nmax + i] * c;
+          acc[((size_t)k * K + l) * 4 + j] += a[(size_t)l * nmax + i] * c;
       }
     }
   }
@@ -682,7 +672,6 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
       dtw = WINDOW_TURN_MAX / (om_max * c_max);
     g->dtw = dtw < WIND_DT_MIN ? WIND_DT_MIN : (dtw > WIND_DT_MAX ? WIND_DT_MAX : dtw);
     g->inv_dtw = 1.0 / g->dtw;
-    g->cache_move = CACHE_MOVE / om_max;
   }
 
   /* deterministic gusts */
@@ -882,13 +871,13 @@ __attribute__((always_inline)) static inline void field_at(const sim_gust *g, co
       int64_t kk = (int64_t)sx;
       kk -= (double)kk > sx; /* floor */
       float f = (float)(sx - (double)kk);
-      const size_t n4 = 4 * (size_t)G->n;
-      const float *a = G->val + (size_t)l * n4;
-      const float *a0 = a + 4 * (kk & G->mask), *a1 = a + 4 * ((kk + 1) & G->mask);
+      const size_t k4 = 4 * (size_t)K; /* an entry's levels are adjacent */
+      const float *a = G->val + 4 * (size_t)l;
+      const float *a0 = a + k4 * (size_t)(kk & G->mask), *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
       v4f x0 = v4f_load(a0), x1 = v4f_load(a1);
       v4f v = x0 + f * (x1 - x0);
       if (K > 1) {
-        v4f y0 = v4f_load(a0 + n4), y1 = v4f_load(a1 + n4);
+        v4f y0 = v4f_load(a0 + 4), y1 = v4f_load(a1 + 4);
         v += wl * (y0 + f * (y1 - y0) - v);
       }
       acc += v;
@@ -930,7 +919,7 @@ void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[
 
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes) {
   if (!g || !g->n_groups || n_nodes < 1) return 0;
-  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, value 3n, slope 3n, points 20n */
+  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 5 arrays of 3n */
 }
 
 void sim_gust_cache_reset(double *cache) {
@@ -948,57 +937,6 @@ double sim_gust_wind_dt(const sim_gust *g) {
   return g && g->n_groups ? g->dtw : 0.0;
 }
 
-/* A node's cached point (doubles): its position (3), the gust there at t_k and t_k+1
- * (3 + 3), dc/dz at its height (1/s), x' (m), c, sigma u, v, w (m/s), level and its
- * weight: the gust_point, so that a slide is one field_at without the height look-up;
- * then the node's position at the previous window change (m) (its velocity). */
-enum {
-  P_POS = 0,
-  P_G0 = 3,
-  P_G1 = 6,
-  P_DCDZ = 9,
-  P_XP,
-  P_C,
-  P_SU,
-  P_SV,
-  P_SW,
-  P_L,
-  P_WL,
-  P_LAST, /* the node's position at the previous window change (3) */
-  P_N = P_LAST + 3
-};
-
-static inline void point_load(const double *c, gust_point *q) {
-  q->xp = c[P_XP];
-  q->c = c[P_C];
-  q->su = c[P_SU];
-  q->sv = c[P_SV];
-  q->sw = c[P_SW];
-  q->shape = 0.0; /* not used by field_at */
-  q->l = (int)c[P_L];
-  q->wl = (float)c[P_WL];
-}
-
-static void cache_fill(const sim_gust *g, double *c, const double *p, double t0, double t1) {
-  gust_point q;
-  point_at(g, p, &q);
-  c[P_POS] = p[0];
-  c[P_POS + 1] = p[1];
-  c[P_POS + 2] = p[2];
-  field_at(g, &q, t0, c + P_G0);
-  field_at(g, &q, t1, c + P_G1);
-  double w;
-  const double *r0 = height_row(g, p[2], &w);
-  c[P_DCDZ] = (r0[ROW + R_C] - r0[R_C]) * g->inv_dz;
-  c[P_XP] = q.xp;
-  c[P_C] = q.c;
-  c[P_SU] = q.su;
-  c[P_SV] = q.sv;
-  c[P_SW] = q.sw;
-  c[P_L] = q.l;
-  c[P_WL] = q.wl;
-}
-
 /* val[i] += a[i] + w b[i]: the per-call part, over contiguous arrays (vectorised; AVX2
  * where the CPU has it, as sim/system.c's kernels). */
 __attribute__((target_clones("avx2", "default"))) static void add_line(double *restrict air,
@@ -1009,19 +947,29 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
     air[i] += a[i] + w * b[i];
 }
 
-/* The frozen field (seed 000 eq 17) depends on a point and time only through
- * xi = x' - c(z) t and, slowly, through z (sigma, scale lengths: metres). A node that
- * has moved by dx' along the wind and dz up from its cached point therefore sees what
- * that point sees at the shifted time t* = t + D, D = (c'(z) dz t - dx') / c (first
- * order in dz, exact in dx'); crosswind motion changes nothing. Once per window and node
- * (when the window changes) the cache takes D at the node's position and its rate
- * rho = dD/dt = (c' (v_z t + dz) - v_x') / c from the node's velocity over the last
- * window, and keeps its point while |dz| <= CACHE_DZ and the shifted window stays
- * within CACHE_MARGIN; otherwise it re-evaluates at the node. The node's gust in the
- * window is then a straight line in t (value + w slope, with the shift and its rate
- * folded in), and every call is one multiply-add per component over contiguous arrays.
- * With c ~ 0 (a fixed field) the rule is: re-evaluate past cache_move along the wind.
- * The field is so evaluated about once per window and node at any integration step. */
+/* The turbulence at node positions pos (n x 3) moved on by their velocities vel (n x 3)
+ * over tau (s), at time t1 (s), written to out (n x 3): one height look-up and one table
+ * evaluation per node. */
+static void field_ahead(const sim_gust *g, int n, const double *pos, const double *vel, double tau,
+                        double t1, double *out) {
+  for (int k = 0; k < n; k++) {
+    const double p[3] = {pos[3 * k] + vel[3 * k] * tau, pos[3 * k + 1] + vel[3 * k + 1] * tau,
+                         pos[3 * k + 2] + vel[3 * k + 2] * tau};
+    gust_point q;
+    point_at(g, p, &q);
+    field_at(g, &q, t1, out + 3 * k);
+  }
+}
+
+/* The cached path. The gust a node sees is a straight line in time over each window
+ * [t_k, t_k+1] (value + w slope, w the position in the window), so every call (RK4 stage)
+ * is one multiply-add per component over contiguous arrays. When the window changes, each
+ * node's line is set from its end value of the previous window (continuous in time) to
+ * the field at the point the node will reach at t_k+1, predicted from its position now and
+ * its mean velocity over the last window: one table evaluation per window and node, at any
+ * integration step, and no assumption about how the node moves (along or across the wind,
+ * up or down, in a sheared or a fixed field). A first window (or one that does not follow
+ * the last) is filled at the node at both ends (two evaluations). */
 void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, const double *pos,
                          double *air) {
   if (!cache || !g->n_groups) {
@@ -1033,61 +981,31 @@ void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, cons
   const double dtw = mw > 1.0 ? mw * g->dtw : g->dtw, inv_dtw = mw > 1.0 ? 1.0 / dtw : g->inv_dtw;
   double s = t * inv_dtw, kf = floor(s), w = s - kf;
   const double k_old = cache[0];
-  double *val = cache + CACHE_HEAD, *slope = val + 3 * (size_t)n, *pts = slope + 3 * (size_t)n;
+  const size_t n3 = 3 * (size_t)n;
+  double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3;
+  double *vel = last + n3;
   if (k_old != kf) { /* a new window (NaN: the first call) */
     const double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
     const int next = k_old == kf - 1.0;
     const double el = t - cache[2]; /* since the last window change (s) */
-    const int moving = next && el > 0.0;
-    const double inv_el = moving ? 1.0 / el : 0.0;
-    const double move = g->cache_move, dx = g->dir[0], dy = g->dir[1];
     cache[0] = kf;
     cache[2] = t;
-    for (int k = 0; k < n; k++) {
-      const double *p = pos + 3 * k;
-      double *c = pts + P_N * (size_t)k;
-      /* the node's velocity along the wind and up (m/s) */
-      double vx = 0.0, vz = 0.0;
-      if (moving) {
-        vx = ((p[0] - c[P_LAST]) * dx + (p[1] - c[P_LAST + 1]) * dy) * inv_el;
-        vz = (p[2] - c[P_LAST + 2]) * inv_el;
-      }
-      c[P_LAST] = p[0];
-      c[P_LAST + 1] = p[1];
-      c[P_LAST + 2] = p[2];
-      double off = 0.0, rho = 0.0; /* the shift at window start (windows) and its rate (-) */
-      int ok = 0;
-      if (next) {
-        double dz = p[2] - c[P_POS + 2], dxp = p[0] * dx + p[1] * dy - c[P_XP];
-        if (fabs(dz) <= CACHE_DZ) {
-          if (c[P_C] >= CACHE_C_MIN) {
-            double ic = 1.0 / c[P_C];
-            rho = (c[P_DCDZ] * (vz * t + dz) - vx) * ic;
-            off = (c[P_DCDZ] * dz * t - dxp) * ic * inv_dtw - rho * w;
-            ok = fabs(off) <= CACHE_MARGIN && fabs(off + rho) <= CACHE_MARGIN;
-          } else {
-            ok = fabs(dxp) <= move;
-          }
-        }
-      }
-      if (ok) { /* slide the window by one step at the cached point */
-        gust_point q;
-        point_load(c, &q);
-        c[P_G0] = c[P_G1];
-        c[P_G0 + 1] = c[P_G1 + 1];
-        c[P_G0 + 2] = c[P_G1 + 2];
-        field_at(g, &q, t1, c + P_G1);
-      } else {
-        cache_fill(g, c, p, t0, t1);
-        rho = c[P_C] >= CACHE_C_MIN ? (c[P_DCDZ] * vz * t - vx) / c[P_C] : 0.0;
-        off = -rho * w;
-      }
-      for (int j = 0; j < 3; j++) {
-        double d = c[P_G1 + j] - c[P_G0 + j];
-        slope[3 * k + j] = (1.0 + rho) * d;
-        val[3 * k + j] = c[P_G0 + j] + off * d;
-      }
+    if (next && el > 0.0) { /* the mean velocity over the last window */
+      const double inv_el = 1.0 / el;
+      for (size_t i = 0; i < n3; i++)
+        vel[i] = (pos[i] - last[i]) * inv_el;
+    } else {
+      for (size_t i = 0; i < n3; i++)
+        vel[i] = 0.0;
     }
+    memcpy(last, pos, sizeof(double) * n3);
+    if (!next) /* the value at the window's start, at the node */
+      field_ahead(g, n, pos, vel, 0.0, t0, g1);
+    for (size_t i = 0; i < n3; i++)
+      val[i] = g1[i];
+    field_ahead(g, n, pos, vel, t1 - t, t1, g1);
+    for (size_t i = 0; i < n3; i++)
+      slope[i] = g1[i] - val[i];
   }
   add_line(air, val, slope, w, 3 * (size_t)n);
   if (g->n_events || g->ns)
