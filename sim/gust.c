@@ -949,9 +949,12 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
 
 /* The turbulence at node positions pos (n x 3) moved on by their velocities vel (n x 3)
  * over tau (s), at time t1 (s), written to out (n x 3): one height look-up and one table
- * evaluation per node. */
-static void field_ahead(const sim_gust *g, int n, const double *pos, const double *vel, double tau,
-                        double t1, double *out) {
+ * evaluation per node. AVX2 where the CPU has it (VEX encoding, one-instruction floor and
+ * conversions): the same IEEE operations in the same order, no contraction (-std=c11), so the
+ * same numbers as the default clone. */
+__attribute__((target_clones("avx2", "default"))) static void
+field_ahead(const sim_gust *g, int n, const double *pos, const double *vel, double tau, double t1,
+            double *out) {
   for (int k = 0; k < n; k++) {
     const double p[3] = {pos[3 * k] + vel[3 * k] * tau, pos[3 * k + 1] + vel[3 * k + 1] * tau,
                          pos[3 * k + 2] + vel[3 * k + 2] * tau};
