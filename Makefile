@@ -69,7 +69,7 @@ TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
 .PHONY: npm-tools
-.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb bench-sixdof serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -208,6 +208,12 @@ bench-turb: deps
 	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto
 
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
+# The 6-DOF body's cost in callgrind instructions (tools/bench_sixdof.sh; needs valgrind).
+bench-sixdof: deps
+	@sh tools/deps.sh /usr/bin/valgrind:valgrind
+	@$(MAKE) --no-print-directory $(BUILD)/bench
+	sh tools/bench_sixdof.sh $(BUILD)/bench
+
 bench-instr: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
 	@$(MAKE) --no-print-directory $(BUILD)/bench_instr

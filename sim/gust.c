@@ -873,7 +873,8 @@ __attribute__((always_inline)) static inline void field_at(const sim_gust *g, co
       float f = (float)(sx - (double)kk);
       const size_t k4 = 4 * (size_t)K; /* an entry's levels are adjacent */
       const float *a = G->val + 4 * (size_t)l;
-      const float *a0 = a + k4 * (size_t)(kk & G->mask), *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
+      const float *a0 = a + k4 * (size_t)(kk & G->mask),
+                  *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
       v4f x0 = v4f_load(a0), x1 = v4f_load(a1);
       v4f v = x0 + f * (x1 - x0);
       if (K > 1) {

@@ -97,15 +97,16 @@ void sim_gust_add(const sim_gust *g, double t, int n, const double *pos, double 
 
 /* The same, with the turbulence updated on a wind time step dt_w (the cached path).
  * cache is per-run state of sim_gust_cache_size(g, n) doubles, set empty by
- * sim_gust_cache_reset. At a wind step t_k = k dt_w the turbulence is evaluated (table
- * path) at t_k and t_k+1 at each node's current position; calls with t in
- * [t_k, t_k+1) interpolate linearly in time, and a node that has moved more than
- * 0.1 / Omega_max (about 2 cm) from where it was evaluated is re-evaluated. dt_w is
- * 0.3 / (Omega_max c_max): the fastest line turns by at most 0.3 rad per step, the
- * same 1.1% bound as the tables. The result depends on the calls' history only through
- * that cache, so one sequence of calls gives bit-identical results. Deterministic gusts
- * and the series are evaluated exactly at every call. cache may be NULL (= the table
- * path). */
+ * sim_gust_cache_reset. Within a window [t_k, t_k+1] (t_k = k dt_w) each node's turbulence
+ * is a straight line in time; when the window changes, the line runs from its previous end
+ * value to the field (table path) at t_k+1 at the point the node will then reach, predicted
+ * from its position at that call and its mean velocity over the last window (one table
+ * evaluation per window and node at any integration step; a first window is evaluated at
+ * the node at both ends). dt_w is the largest step that keeps the rms time-interpolation
+ * error <= 0.2% of the rms gust at every height, no line turning by more than 1.5 rad
+ * (docs/model.md 13.7). The result depends on the calls' history only through that cache,
+ * so one sequence of calls gives bit-identical results. Deterministic gusts and the series
+ * are evaluated exactly at every call. cache may be NULL (= the table path). */
 void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, const double *pos,
                          double *air);
 /* Sets the cache's window to the integration step dt (s): when dt > dt_w the window is the
