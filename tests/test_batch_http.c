@@ -210,14 +210,16 @@ static void test_sweep_through_the_queue(void **state) {
     cJSON_Delete(doc);
     resp_free(&sc);
   }
+  /* CSV: a header and 6 rows with the same numbers as the table (the service's: the local
+     run's may differ in the last bit, above) */
+  const double t5 = cJSON_GetObjectItem(cJSON_GetObjectItem(cJSON_GetArrayItem(rows, 5), "metrics"),
+                                        "tension_max.tether")
+                        ->valuedouble;
   cJSON_Delete(table);
-  /* CSV: a header and 6 rows with the same numbers */
   snprintf(path, sizeof path, "/v1/batches/%s/table.csv", id);
   resp csv = get(path);
   assert_int_equal(csv.code, 200);
   char want[64];
-  double t5;
-  assert_int_equal(api_batch_metric(o.summaries[5], "tension_max.tether", &t5), 0);
   snprintf(want, sizeof want, ",%.17g,", t5);
   assert_non_null(strstr(csv.body, want));
   resp_free(&csv);

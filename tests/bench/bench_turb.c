@@ -15,11 +15,16 @@
  * as sim/run.c does. TURBULENCE 0 sets d->steady_air (the same model without the gust
  * call): the difference is the turbulence's cost per derivative call. TURBULENCE -1 makes
  * no call (the prescribed motion's own cost, to subtract).
+ *
+ * usage: bench_turb wall DT_S|auto REPS DURATION_S
+ * Wall clock, in this one invocation: REPS interleaved pairs of runs with and without the
+ * turbulence; per-run wall, min and median of each and of the per-pair ratio, the load.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cjson/cJSON.h>
 
@@ -30,6 +35,26 @@
 #include "sim/statics.h"
 #include "tests/support.h"
 
+/* The example at step dt ("auto" or seconds) for duration (s), with or without the turbulence. */
+static api_scenario *scenario(const char *dt, int turb, double duration) {
+  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
+  cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
+  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(duration));
+  cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
+  if (strcmp(dt, "auto") == 0)
+    cJSON_AddStringToObject(sim, "dt_s", "auto");
+  else
+    cJSON_AddNumberToObject(sim, "dt_s", atof(dt));
+  if (!turb)
+    cJSON_DeleteItemFromObjectCaseSensitive(
+        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "environment"),
+                                         "wind"),
+        "turbulence");
+  api_scenario *sc = support_parse_doc(doc);
+  cJSON_Delete(doc);
+  return sc;
+}
+
 static int calls(int argc, char **argv) {
   if (argc != 6) {
     fprintf(stderr, "usage: bench_turb calls DT_S STAGES(2|4) TURBULENCE(-1|0|1) DURATION_S\n");
@@ -37,9 +62,7 @@ static int calls(int argc, char **argv) {
   }
   const double dt = atof(argv[2]), duration = atof(argv[5]);
   const int stages = atoi(argv[3]), turb = atoi(argv[4]);
-  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
-  api_scenario *sc = support_parse_doc(doc);
-  cJSON_Delete(doc);
+  api_scenario *sc = scenario("auto", 1, 10.0);
   sim_model *m = NULL;
   sim_error err;
   if (sim_model_create(&sc->system, &m, &err) || !m->gust) {
@@ -90,27 +113,73 @@ static int calls(int argc, char **argv) {
   return 0;
 }
 
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+static void min_median(double *v, int n, double *mn, double *med) {
+  qsort(v, (size_t)n, sizeof *v, cmp_double);
+  *mn = v[0];
+  *med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static int wall(int argc, char **argv) {
+  if (argc != 5) {
+    fprintf(stderr, "usage: bench_turb wall DT_S|auto REPS DURATION_S\n");
+    return 2;
+  }
+  int reps = atoi(argv[3]);
+  if (reps < 1 || reps > 50) reps = 5;
+  const double duration = atof(argv[4]);
+  double with[50], without[50], ratio[50];
+  printf("load (/proc/loadavg) before: %s\n", support_loadavg());
+  for (int i = 0; i < reps; i++)
+    for (int turb = 1; turb >= 0; turb--) {
+      api_scenario *sc = scenario(argv[2], turb, duration);
+      cJSON *sum = NULL;
+      sim_error err;
+      double t0 = now();
+      int rc = api_run(sc, NULL, &sum, &err);
+      double w = now() - t0;
+      api_scenario_free(sc);
+      cJSON_Delete(sum);
+      if (rc) {
+        fprintf(stderr, "run failed: %s: %s\n", err.where, err.message);
+        return 1;
+      }
+      (turb ? with : without)[i] = w;
+      printf("rep %d %s turbulence: %.3f s\n", i + 1, turb ? "with   " : "without", w);
+    }
+  for (int i = 0; i < reps; i++)
+    ratio[i] = with[i] / without[i];
+  double a, am, b, bm, r, rm;
+  min_median(with, reps, &a, &am);
+  min_median(without, reps, &b, &bm);
+  min_median(ratio, reps, &r, &rm);
+  printf("LAR turbulent, dt %s, %g s, %d interleaved pairs: with %.3f s min %.3f median, without "
+         "%.3f min %.3f median; turbulence %+.1f%% (min/min), per-pair %+.1f%% min %+.1f%% "
+         "median\n",
+         argv[2], duration, reps, a, am, b, bm, 100.0 * (a / b - 1.0), 100.0 * (r - 1.0),
+         100.0 * (rm - 1.0));
+  printf("load (/proc/loadavg) after: %s\n", support_loadavg());
+  return 0;
+}
+
 int main(int argc, char **argv) {
   if (argc > 1 && strcmp(argv[1], "calls") == 0) return calls(argc, argv);
+  if (argc > 1 && strcmp(argv[1], "wall") == 0) return wall(argc, argv);
   if (argc != 4) {
     fprintf(stderr, "usage: bench_turb DT_S|auto TURBULENCE(0|1) DURATION_S\n");
     return 2;
   }
-  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
-  cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
-  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(atof(argv[3])));
-  cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
-  if (strcmp(argv[1], "auto") == 0)
-    cJSON_AddStringToObject(sim, "dt_s", "auto");
-  else
-    cJSON_AddNumberToObject(sim, "dt_s", atof(argv[1]));
-  if (atoi(argv[2]) == 0)
-    cJSON_DeleteItemFromObjectCaseSensitive(
-        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "environment"),
-                                         "wind"),
-        "turbulence");
-  api_scenario *sc = support_parse_doc(doc);
-  cJSON_Delete(doc);
+  api_scenario *sc = scenario(argv[1], atoi(argv[2]) != 0, atof(argv[3]));
   cJSON *sum = NULL;
   sim_error err;
   int rc = api_run(sc, NULL, &sum, &err);
