@@ -196,8 +196,8 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define WINDOW_TURN_MAX 1.5   /* the fastest line turns by at most this in one wind step (rad) */
 #define WINDOW_HEIGHTS  9 /* heights (geometric over the levels' range) the bound is checked at */
 /* doubles per node: the window's line (value, slope: 3 + 3, read at every call), the value at
- * the window's end (3), the position at the last window change and the velocity (3 + 3) */
-#define CACHE_NODE 15
+ * the window's end (3), the position at the last window change (3) */
+#define CACHE_NODE 12
 #define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
 enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE };
 
@@ -855,8 +855,8 @@ static inline v4f v4f_load(const float *p) {
 
 /* Turbulence at a set-up point at time t, inertial (m/s), the table path. 4 floats per
  * entry (u, v, w, 0) so the interpolation runs on whole vectors. */
-__attribute__((always_inline)) static inline void field_at(const sim_gust *g, const gust_point *q,
-                                                           double t, double out[3]) {
+__attribute__((always_inline)) static inline void field_at_r(const sim_gust *g, const gust_point *q,
+                                                             double t, double ramp, double out[3]) {
   double gu = 0.0, gv = 0.0, gw = 0.0;
   const int ng = g->n_groups;
   if (ng) {
@@ -867,10 +867,9 @@ __attribute__((always_inline)) static inline void field_at(const sim_gust *g, co
     v4f acc = {0.0f, 0.0f, 0.0f, 0.0f};
     for (int k = 0; k < ng; k++) {
       const gust_group *G = &g->grp[k];
-      double sx = xi * G->inv_dxi;
-      int64_t kk = (int64_t)sx;
-      kk -= (double)kk > sx; /* floor */
-      float f = (float)(sx - (double)kk);
+      double sx = xi * G->inv_dxi, fl = floor(sx); /* one instruction in the AVX2 clones */
+      int64_t kk = (int64_t)fl;
+      float f = (float)(sx - fl);
       const size_t k4 = 4 * (size_t)K; /* an entry's levels are adjacent */
       const float *a = G->val + 4 * (size_t)l;
       const float *a0 = a + k4 * (size_t)(kk & G->mask),
@@ -883,7 +882,6 @@ __attribute__((always_inline)) static inline void field_at(const sim_gust *g, co
       }
       acc += v;
     }
-    const double ramp = t < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t) : 1.0;
     gu = ramp * acc[0] * q->su;
     gv = ramp * acc[1] * q->sv;
     gw = ramp * acc[2] * q->sw;
@@ -892,6 +890,12 @@ __attribute__((always_inline)) static inline void field_at(const sim_gust *g, co
   out[0] = gu * dx - gv * dy;
   out[1] = gu * dy + gv * dx;
   out[2] = gw;
+}
+
+/* The same with the ramp-in factor at t computed here. */
+__attribute__((always_inline)) static inline void field_at(const sim_gust *g, const gust_point *q,
+                                                           double t, double out[3]) {
+  field_at_r(g, q, t, t < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t) : 1.0, out);
 }
 
 __attribute__((always_inline)) static inline void perturbation(const sim_gust *g, double t,
@@ -920,7 +924,7 @@ void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[
 
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes) {
   if (!g || !g->n_groups || n_nodes < 1) return 0;
-  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 5 arrays of 3n */
+  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 4 arrays of 3n */
 }
 
 void sim_gust_cache_reset(double *cache) {
@@ -948,20 +952,45 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
     air[i] += a[i] + w * b[i];
 }
 
-/* The turbulence at node positions pos (n x 3) moved on by their velocities vel (n x 3)
- * over tau (s), at time t1 (s), written to out (n x 3): one height look-up and one table
- * evaluation per node. AVX2 where the CPU has it (VEX encoding, one-instruction floor and
- * conversions): the same IEEE operations in the same order, no contraction (-std=c11), so the
- * same numbers as the default clone. */
+/* A window change, per node: the velocity since the last change ((pos - last) inv_el, 0 when
+ * !next), last = pos, the line's start (the previous end value, or the field at the node at
+ * t0 when !next) and its end, the field at t1 at the point pos + v (t1 - t): one height
+ * look-up and one table evaluation per node (none where sigma is 0: the ground). AVX2 where
+ * the CPU has it (VEX encoding, one-instruction floor): the same IEEE operations in the same
+ * order, no contraction (-std=c11), so the same numbers as the default clone. */
 __attribute__((target_clones("avx2", "default"))) static void
-field_ahead(const sim_gust *g, int n, const double *pos, const double *vel, double tau, double t1,
-            double *out) {
+window_fill(const sim_gust *g, int n, const double *pos, double *last, double inv_el, int next,
+            double t, double t0, double t1, double *val, double *slope, double *g1) {
+  const double tau = t1 - t;
+  const double r0 = t0 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t0) : 1.0;
+  const double r1 = t1 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t1) : 1.0;
   for (int k = 0; k < n; k++) {
-    const double p[3] = {pos[3 * k] + vel[3 * k] * tau, pos[3 * k + 1] + vel[3 * k + 1] * tau,
-                         pos[3 * k + 2] + vel[3 * k + 2] * tau};
+    const double *p = pos + 3 * k;
+    double *l = last + 3 * k, *a = val + 3 * k, *b = slope + 3 * k, *e = g1 + 3 * k;
+    double v[3] = {0.0, 0.0, 0.0};
+    if (next)
+      for (int j = 0; j < 3; j++)
+        v[j] = (p[j] - l[j]) * inv_el;
+    l[0] = p[0];
+    l[1] = p[1];
+    l[2] = p[2];
     gust_point q;
-    point_at(g, p, &q);
-    field_at(g, &q, t1, out + 3 * k);
+    if (!next) { /* the value at the window's start, at the node */
+      point_at(g, p, &q);
+      field_at_r(g, &q, t0, r0, e);
+    }
+    a[0] = e[0];
+    a[1] = e[1];
+    a[2] = e[2];
+    const double pa[3] = {p[0] + v[0] * tau, p[1] + v[1] * tau, p[2] + v[2] * tau};
+    point_at(g, pa, &q);
+    if (q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0) /* no turbulence there (the ground) */
+      e[0] = e[1] = e[2] = 0.0;
+    else
+      field_at_r(g, &q, t1, r1, e);
+    b[0] = e[0] - a[0];
+    b[1] = e[1] - a[1];
+    b[2] = e[2] - a[2];
   }
 }
 
@@ -973,9 +1002,12 @@ field_ahead(const sim_gust *g, int n, const double *pos, const double *vel, doub
  * its mean velocity over the last window: one table evaluation per window and node, at any
  * integration step, and no assumption about how the node moves (along or across the wind,
  * up or down, in a sheared or a fixed field). A first window (or one that does not follow
- * the last) is filled at the node at both ends (two evaluations). */
-void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, const double *pos,
-                         double *air) {
+ * the last) is filled at the node at both ends (two evaluations). An AVX2 clone, as
+ * window_fill (its floor is one instruction), the same numbers. */
+__attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const sim_gust *g,
+                                                                           double *cache, double t,
+                                                                           int n, const double *pos,
+                                                                           double *air) {
   if (!cache || !g->n_groups) {
     sim_gust_add(g, t, n, pos, air);
     return;
@@ -987,29 +1019,15 @@ void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, cons
   const double k_old = cache[0];
   const size_t n3 = 3 * (size_t)n;
   double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3;
-  double *vel = last + n3;
   if (k_old != kf) { /* a new window (NaN: the first call) */
     const double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
     const int next = k_old == kf - 1.0;
     const double el = t - cache[2]; /* since the last window change (s) */
     cache[0] = kf;
     cache[2] = t;
-    if (next && el > 0.0) { /* the mean velocity over the last window */
-      const double inv_el = 1.0 / el;
-      for (size_t i = 0; i < n3; i++)
-        vel[i] = (pos[i] - last[i]) * inv_el;
-    } else {
-      for (size_t i = 0; i < n3; i++)
-        vel[i] = 0.0;
-    }
-    memcpy(last, pos, sizeof(double) * n3);
-    if (!next) /* the value at the window's start, at the node */
-      field_ahead(g, n, pos, vel, 0.0, t0, g1);
-    for (size_t i = 0; i < n3; i++)
-      val[i] = g1[i];
-    field_ahead(g, n, pos, vel, t1 - t, t1, g1);
-    for (size_t i = 0; i < n3; i++)
-      slope[i] = g1[i] - val[i];
+    /* the mean velocity over the last window: (pos - last) / el (none for a first window) */
+    const int moving = next && el > 0.0;
+    window_fill(g, n, pos, last, moving ? 1.0 / el : 0.0, moving, t, t0, t1, val, slope, g1);
   }
   add_line(air, val, slope, w, 3 * (size_t)n);
   if (g->n_events || g->ns)

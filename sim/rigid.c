@@ -425,6 +425,11 @@ static void table_loads(const sim_rigid *r, double rho, const double vb[3], cons
   mo[2] = t[2] + ql * c[SIM_COEF_CN];
 }
 
+/* max(x, 0) as fmax(0, x) (NaN -> 0) but inlined: fmax is a libm call without -ffast-math. */
+static inline double pos0(double x) {
+  return x > 0.0 ? x : 0.0;
+}
+
 void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], const double w[3],
                          double f[3], double mo[3]) {
   double vb[3], t[3];
@@ -449,8 +454,8 @@ void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], cons
     }
     if (r->hull_jd) {
       /* q sin 2a = rho v_x |v_yz|, q sin^2 a = 1/2 rho |v_yz|^2, q cos a |cos a| likewise */
-      double iv = 1.0 / vv, ca = vb[0] * iv, ch = sqrt(fmax(0.0, 0.5 * (1.0 + ca)));
-      double sh = sqrt(fmax(0.0, 0.5 * (1.0 - ca))), s2 = 2.0 * hq * vb[0] * cc, x2 = hq * c2;
+      double iv = 1.0 / vv, ca = vb[0] * iv, ch = sqrt(pos0(0.5 * (1.0 + ca)));
+      double sh = sqrt(pos0(0.5 * (1.0 - ca))), s2 = 2.0 * hq * vb[0] * cc, x2 = hq * c2;
       fn = r->hull_kn[0] * s2 * ch + r->hull_kn[1] * x2;
       fa = r->hull_ka0 * hq * vb[0] * fabs(vb[0]) - r->hull_kn[0] * s2 * sh;
       mn = -(r->hull_km[0] * s2 * ch + r->hull_km[1] * x2);

@@ -1,10 +1,11 @@
 /* tests/bench/bench_turb.c - one run of the LAR spherical turbulent example for instruction
  * counts (tools/bench_turb.sh runs it under callgrind or `perf stat`).
  *
- * usage: bench_turb DT_S|auto TURBULENCE(0|1) DURATION_S
- * api/examples/lar-spherical-turbulent.json with simulation.dt_s and duration_s replaced
- * and, with TURBULENCE 0, the turbulence removed; trajectories off (no sink). Two
- * durations give the cost per simulated second free of the set-up (statics, tables).
+ * usage: bench_turb DT_S|auto TURBULENCE(0|1) DURATION_S [INTEGRATOR]
+ * api/examples/lar-spherical-turbulent.json with simulation.dt_s and duration_s (and the
+ * integrator, e.g. ros2 at 10-20 ms) replaced and, with TURBULENCE 0, the turbulence removed;
+ * trajectories off (no sink). Two durations give the cost per simulated second free of the set-up
+ * (statics, tables).
  *
  * usage: bench_turb calls DT_S STAGES(2|4) TURBULENCE(-1|0|1) DURATION_S
  * The derivative calls alone, at steps where no explicit integrator is stable (the
@@ -16,7 +17,7 @@
  * call): the difference is the turbulence's cost per derivative call. TURBULENCE -1 makes
  * no call (the prescribed motion's own cost, to subtract).
  *
- * usage: bench_turb wall DT_S|auto REPS DURATION_S
+ * usage: bench_turb wall DT_S|auto REPS DURATION_S [INTEGRATOR]
  * Wall clock, in this one invocation: REPS interleaved pairs of runs with and without the
  * turbulence; per-run wall, min and median of each and of the per-pair ratio, the load.
  */
@@ -35,12 +36,15 @@
 #include "sim/statics.h"
 #include "tests/support.h"
 
-/* The example at step dt ("auto" or seconds) for duration (s), with or without the turbulence. */
-static api_scenario *scenario(const char *dt, int turb, double duration) {
+/* The example at step dt ("auto" or seconds) for duration (s), with or without the turbulence,
+ * with its integrator or the one named (NULL: the example's, RK4). */
+static api_scenario *scenario(const char *dt, int turb, double duration, const char *integrator) {
   cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
   cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
   cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(duration));
   cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
+  if (integrator)
+    cJSON_ReplaceItemInObjectCaseSensitive(sim, "integrator", cJSON_CreateString(integrator));
   if (strcmp(dt, "auto") == 0)
     cJSON_AddStringToObject(sim, "dt_s", "auto");
   else
@@ -62,7 +66,7 @@ static int calls(int argc, char **argv) {
   }
   const double dt = atof(argv[2]), duration = atof(argv[5]);
   const int stages = atoi(argv[3]), turb = atoi(argv[4]);
-  api_scenario *sc = scenario("auto", 1, 10.0);
+  api_scenario *sc = scenario("auto", 1, 10.0, NULL);
   sim_model *m = NULL;
   sim_error err;
   if (sim_model_create(&sc->system, &m, &err) || !m->gust) {
@@ -131,8 +135,8 @@ static void min_median(double *v, int n, double *mn, double *med) {
 }
 
 static int wall(int argc, char **argv) {
-  if (argc != 5) {
-    fprintf(stderr, "usage: bench_turb wall DT_S|auto REPS DURATION_S\n");
+  if (argc != 5 && argc != 6) {
+    fprintf(stderr, "usage: bench_turb wall DT_S|auto REPS DURATION_S [INTEGRATOR]\n");
     return 2;
   }
   int reps = atoi(argv[3]);
@@ -142,7 +146,7 @@ static int wall(int argc, char **argv) {
   printf("load (/proc/loadavg) before: %s\n", support_loadavg());
   for (int i = 0; i < reps; i++)
     for (int turb = 1; turb >= 0; turb--) {
-      api_scenario *sc = scenario(argv[2], turb, duration);
+      api_scenario *sc = scenario(argv[2], turb, duration, argc > 5 ? argv[5] : NULL);
       cJSON *sum = NULL;
       sim_error err;
       double t0 = now();
@@ -175,11 +179,12 @@ static int wall(int argc, char **argv) {
 int main(int argc, char **argv) {
   if (argc > 1 && strcmp(argv[1], "calls") == 0) return calls(argc, argv);
   if (argc > 1 && strcmp(argv[1], "wall") == 0) return wall(argc, argv);
-  if (argc != 4) {
-    fprintf(stderr, "usage: bench_turb DT_S|auto TURBULENCE(0|1) DURATION_S\n");
+  if (argc != 4 && argc != 5) {
+    fprintf(stderr, "usage: bench_turb DT_S|auto TURBULENCE(0|1) DURATION_S [INTEGRATOR]\n");
     return 2;
   }
-  api_scenario *sc = scenario(argv[1], atoi(argv[2]) != 0, atof(argv[3]));
+  api_scenario *sc =
+      scenario(argv[1], atoi(argv[2]) != 0, atof(argv[3]), argc > 4 ? argv[4] : NULL);
   cJSON *sum = NULL;
   sim_error err;
   int rc = api_run(sc, NULL, &sum, &err);
