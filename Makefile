@@ -201,11 +201,12 @@ $(BUILD)/bench_batch: $(BUILD)/tests/bench/bench_batch.o $(BUILD)/tests/http_cli
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
 # callgrind instructions per simulated second of the LAR turbulent example, with and without
-# the turbulence (load-independent; needs valgrind)
+# the turbulence, RK4 1 ms and auto, ros2 10 and 20 ms, and the derivative calls alone at 10
+# and 20 ms (load-independent; needs valgrind)
 bench-turb: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
 	@$(MAKE) --no-print-directory $(BUILD)/bench_turb
-	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto
+	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto 0.01:ros2 0.02:ros2
 
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
 # The 6-DOF body's cost in callgrind instructions (tools/bench_sixdof.sh; needs valgrind).

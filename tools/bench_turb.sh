@@ -4,7 +4,7 @@
 # (load-independent), at each step DT (s, or "auto"; with the example's RK4 or the integrator
 # named, e.g. 0.02:ros2): runs of D1 and D2 simulated seconds with and without the
 # turbulence; the differences over (D2 - D1) remove the set-up (statics, tables).
-# CALLS="DT:STAGES ..." (default 0.01:2 0.02:2 0.003571:4): the same for the derivative calls
+# CALLS="DT:STAGES ..." (default 0.01:2 0.02:2): the same for the derivative calls
 # alone (bench_turb calls: prescribed node motion, STAGES calls per step), for steps at which
 # no explicit integrator is stable; it prints the turbulence's instructions per node and call
 # and their ratio to the rest of the derivative call (the motion's own cost, a run without
@@ -12,7 +12,7 @@
 BIN=$1; shift
 [ $# -gt 0 ] || set -- 0.001 auto
 D1=${D1:-10}; D2=${D2:-40}
-CALLS=${CALLS-0.01:2 0.02:2 0.003571:4}
+CALLS=${CALLS-0.01:2 0.02:2}
 command -v valgrind >/dev/null || { echo "bench-turb: valgrind is not installed"; exit 1; }
 ir() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN" "$@" 2>&1 | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'; }
 for arg in "$@"; do
