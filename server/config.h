@@ -52,6 +52,8 @@ typedef struct server_config {
   const char *store;           /* postgres://... = the shared store; NULL = SQLite in data_dir */
   const char *replica_id;      /* this replica's name (run records, /metrics); NULL = host name */
   double lease_s;              /* shared store: lease of a claimed run (s) */
+  int traj_text; /* 1: runs write text CSV trajectories (the format before the binary one;
+                    for benchmarks and compatibility tests, no command-line option) */
 } server_config;
 
 server_config server_default_config(void);

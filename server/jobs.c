@@ -372,7 +372,7 @@ static int ctx_stop(void *user) {
 
 static int on_header(void *user, const sim_channels *ch) {
   run_ctx *c = user;
-  if (api_traj_write_header(c->traj, ch)) {
+  if ((c->j->cfg.traj_text ? api_traj_write_header : api_traj_bin_write_header)(c->traj, ch)) {
     c->write_error = errno ? errno : -1;
     return 1;
   }
@@ -381,7 +381,7 @@ static int on_header(void *user, const sim_channels *ch) {
 
 static int on_sample(void *user, double t_s, const double *row, int n) {
   run_ctx *c = user;
-  if (api_traj_write_row(c->traj, t_s, row, n)) {
+  if ((c->j->cfg.traj_text ? api_traj_write_row : api_traj_bin_write_row)(c->traj, t_s, row, n)) {
     c->write_error = errno ? errno : -1;
     return 1;
   }

@@ -69,6 +69,8 @@ typedef struct jobs_config {
   double progress_min_interval_s; /* least wall time between two progress events (s) */
   double max_traj_bytes;          /* a run writing more trajectory bytes fails (B); 0 = none */
   double min_free_bytes;          /* below this free space the storage counts as faulty (B) */
+  int traj_text; /* 1: trajectories in text CSV (the format before the binary one, read the
+                    same way; benchmarks and compatibility tests); 0: binary (api/trajectory.h) */
   /* shared store (store_shared): several replicas claim from one queue */
   const char *replica; /* this replica's name (run records, /metrics); NULL = "local" */
   double lease_s;      /* lease of a claimed run, renewed every lease_s / 3 (s); 0 = 15 */

@@ -1,6 +1,7 @@
 /* server/report_http.c - report and bundle of a run over HTTP (see report_http.h). */
 #include "server/report_http.h"
 
+#include <math.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +10,7 @@
 
 #include "render/render.h"
 #include "server/report.h"
+#include "server/traj.h"
 
 #define REPORT_VIEWS 4
 
@@ -42,6 +44,17 @@ static const char *size_arg(void *u, const char *name) {
 
 /* Every view is done: the plots, the page and the archive. On the last render thread
  * (or the HTTP thread when every view was cached). */
+static const traj_query all_csv = {
+    .format = TRAJ_CSV, .t0_s = -INFINITY, .t1_s = INFINITY, .stride = 1};
+
+static ssize_t csv_read(void *tr, char *buf, size_t max) {
+  return traj_read(tr, buf, max);
+}
+
+static void csv_close(void *tr) {
+  traj_close(tr);
+}
+
 static void build(report_job *j) {
   static const char *const vnames[REPORT_VIEWS] = {"system", "profile", "track", "attitude"};
   report_png views[REPORT_VIEWS], plots[REPORT_MAX_PLOTS];
@@ -79,8 +92,9 @@ static void build(report_job *j) {
     if (!bad) bad |= zipw_add_mem(z, "scenario.json", j->scenario, strlen(j->scenario));
     if (!bad && j->result) bad |= zipw_add_mem(z, "result.json", j->result, strlen(j->result));
     if (!bad && j->error) bad |= zipw_add_mem(z, "error.json", j->error, strlen(j->error));
-    struct stat sb;
-    if (!bad && stat(j->csv_path, &sb) == 0) bad |= zipw_add_file(z, "trajectory.csv", j->csv_path);
+    traj_reader *tr = NULL; /* the run's file as CSV (any stored format) */
+    if (!bad && traj_open(j->csv_path, &all_csv, &tr, NULL, 0) == TRAJ_OK)
+      bad |= zipw_add_stream(z, "trajectory.csv", csv_read, csv_close, tr);
     for (int i = 0; i < REPORT_VIEWS && !bad; i++) {
       rhttp_job *v = j->views[i];
       if (!v || v->out.status != 200 || !v->png) continue;

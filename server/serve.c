@@ -194,7 +194,8 @@ int server_start(const server_config *cfg, server **out, char *err, size_t errle
                     .data_dir = s->data_dir,
                     .progress_min_interval_s = s->cfg.progress_interval_s,
                     .max_traj_bytes = s->limits.max_traj_bytes,
-                    .min_free_bytes = s->cfg.min_free_mb * 1048576.0};
+                    .min_free_bytes = s->cfg.min_free_mb * 1048576.0,
+                    .traj_text = s->cfg.traj_text};
   s->jobs = jobs_create(&jc, s->pool, s->st, s->hub, s->m, err, errlen);
   if (!s->jobs) {
     server_free(s);

@@ -26,8 +26,7 @@ struct traj_reader {
   const char *const *names; /* column names (ncol) */
   int nsel;                 /* selected columns, t_s first */
   int *sel;                 /* nsel */
-  const char *const *tok;   /* ncol column texts of the row being emitted */
-  char **split_tok;         /* ncol: a kept row's column texts (min/max) */
+  api_traj_row *row;        /* the row being emitted (the reader's, or a kept one) */
   long kept;                /* rows in the window seen so far */
   long emitted;             /* rows written */
   int started, done, failed;
@@ -38,14 +37,11 @@ struct traj_reader {
   double lo_s, hi_s;
   long bucket; /* current bucket, -1 before the first row */
   int nslot;
-  long *slot_row;   /* row index in the file, -1 = empty */
-  double *slot_val; /* the slot's value */
-  char **slot_line; /* a copy of the row's text */
-  size_t *slot_cap;
-  long *slot_order; /* 2 x nslot: flush_bucket's sort */
-  long row;         /* data rows of the window read */
-  char *raw;        /* the current row's text, unsplit */
-  size_t raw_cap;
+  long *slot_row;          /* row index in the file, -1 = empty */
+  double *slot_val;        /* the slot's value */
+  api_traj_row **slot_cpy; /* a copy of the row (its text, or its doubles) */
+  long *slot_order;        /* 2 x nslot: flush_bucket's sort */
+  long nrow;               /* data rows of the window read */
   char *out;
   size_t len, off, cap;
 };
@@ -104,12 +100,13 @@ static int minmax_setup(traj_reader *r) {
   r->nslot = 2 * (r->nsel - 1) + 2;
   r->slot_row = malloc((size_t)r->nslot * sizeof *r->slot_row);
   r->slot_val = calloc((size_t)r->nslot, sizeof *r->slot_val);
-  r->slot_line = calloc((size_t)r->nslot, sizeof *r->slot_line);
-  r->slot_cap = calloc((size_t)r->nslot, sizeof *r->slot_cap);
+  r->slot_cpy = calloc((size_t)r->nslot, sizeof *r->slot_cpy);
   r->slot_order = malloc(2 * (size_t)r->nslot * sizeof *r->slot_order);
-  if (!r->slot_row || !r->slot_val || !r->slot_line || !r->slot_cap || !r->slot_order) return -1;
-  for (int k = 0; k < r->nslot; k++)
+  if (!r->slot_row || !r->slot_val || !r->slot_cpy || !r->slot_order) return -1;
+  for (int k = 0; k < r->nslot; k++) {
     r->slot_row[k] = -1;
+    if (!(r->slot_cpy[k] = api_traj_row_new(r->tr))) return -1;
+  }
   return 0;
 }
 
@@ -133,8 +130,7 @@ int traj_open(const char *path, const traj_query *q, traj_reader **out, char *ms
   r->names = api_traj_names(tr);
   r->path = strdup(path);
   r->sel = calloc((size_t)r->ncol + 1, sizeof *r->sel);
-  r->split_tok = calloc((size_t)r->ncol, sizeof *r->split_tok);
-  if (!r->path || !r->sel || !r->split_tok) {
+  if (!r->path || !r->sel) {
     traj_close(r);
     return TRAJ_ENOMEM;
   }
@@ -209,7 +205,7 @@ static int emit_row(traj_reader *r) {
   case TRAJ_CSV:
     for (int s = 0; s < r->nsel; s++) {
       if (s) rc |= put(r, ",", 1);
-      rc |= puts_(r, r->tok[r->sel[s]]);
+      rc |= puts_(r, api_traj_row_col(r->row, r->sel[s]));
     }
     rc |= put(r, "\n", 1);
     break;
@@ -219,7 +215,7 @@ static int emit_row(traj_reader *r) {
       if (s) rc |= put(r, ",", 1);
       rc |= put_json_string(r, r->names[r->sel[s]]);
       rc |= put(r, ":", 1);
-      rc |= put_json_number(r, r->tok[r->sel[s]]);
+      rc |= put_json_number(r, api_traj_row_col(r->row, r->sel[s]));
     }
     rc |= put(r, "}\n", 2);
     break;
@@ -227,7 +223,7 @@ static int emit_row(traj_reader *r) {
     rc |= puts_(r, r->emitted ? ",\n[" : "\n[");
     for (int s = 0; s < r->nsel; s++) {
       if (s) rc |= put(r, ",", 1);
-      rc |= put_json_number(r, r->tok[r->sel[s]]);
+      rc |= put_json_number(r, api_traj_row_col(r->row, r->sel[s]));
     }
     rc |= put(r, "]", 1);
     break;
@@ -242,15 +238,9 @@ static int emit_footer(traj_reader *r) {
   return r->q.format == TRAJ_JSON ? puts_(r, "\n]}\n") : 0;
 }
 
-static int keep_slot(traj_reader *r, int k, const char *raw, size_t n, double v) {
-  if (r->slot_cap[k] < n + 1) {
-    char *b = realloc(r->slot_line[k], n + 1);
-    if (!b) return -1;
-    r->slot_line[k] = b;
-    r->slot_cap[k] = n + 1;
-  }
-  memcpy(r->slot_line[k], raw, n + 1);
-  r->slot_row[k] = r->row;
+static int keep_slot(traj_reader *r, int k, const api_traj_row *x, double v) {
+  if (api_traj_row_copy(r->slot_cpy[k], x)) return -1;
+  r->slot_row[k] = r->nrow;
   r->slot_val[k] = v;
   return 0;
 }
@@ -273,15 +263,14 @@ static int flush_bucket(traj_reader *r) {
   qsort(order, (size_t)n, sizeof order[0], by_row);
   for (int i = 0; i < n; i++) {
     if (i && order[i][0] == order[i - 1][0]) continue;
-    if (api_traj_split(r->slot_line[order[i][1]], r->split_tok, r->ncol) != 0) continue;
-    r->tok = (const char *const *)r->split_tok;
+    r->row = r->slot_cpy[order[i][1]];
     if (emit_row(r)) return -1;
   }
   return 0;
 }
 
-/* Moves to the bucket of time t, emitting the previous one when t leaves it (kept rows
- * are split into their own token array, not the reader's). */
+/* Moves to the bucket of time t, emitting the previous one when t leaves it (r->row is
+ * then a kept row). */
 static int minmax_bucket(traj_reader *r, double t) {
   long nb = r->q.points;
   long b = r->hi_s > r->lo_s ? (long)((t - r->lo_s) / (r->hi_s - r->lo_s) * (double)nb) : 0;
@@ -292,19 +281,17 @@ static int minmax_bucket(traj_reader *r, double t) {
   return flush_bucket(r);
 }
 
-/* One row of the window into the current bucket; raw is the row's text (n bytes, no
- * newline), r->tok its column texts. */
-static int minmax_row(traj_reader *r, const char *raw, size_t n, double t) {
+/* One row of the window (x) into the current bucket. */
+static int minmax_row(traj_reader *r, const api_traj_row *x, double t) {
   int first = r->nslot - 1;
-  if (r->slot_row[first] < 0 && keep_slot(r, first, raw, n, t)) return -1;
-  if (keep_slot(r, r->nslot - 2, raw, n, t)) return -1;
+  if (r->slot_row[first] < 0 && keep_slot(r, first, x, t)) return -1;
+  if (keep_slot(r, r->nslot - 2, x, t)) return -1;
   for (int s = 1; s < r->nsel; s++) {
-    const char *tk = r->tok[r->sel[s]];
-    if (!*tk || strpbrk(tk, "nNiI")) continue; /* not finite: neither a min nor a max */
-    double v = strtod(tk, NULL);
+    double v = api_traj_row_value(x, r->sel[s]);
+    if (!isfinite(v)) continue; /* neither a min nor a max */
     int lo = 2 * s - 2, hi = 2 * s - 1;
-    if ((r->slot_row[lo] < 0 || v < r->slot_val[lo]) && keep_slot(r, lo, raw, n, v)) return -1;
-    if ((r->slot_row[hi] < 0 || v > r->slot_val[hi]) && keep_slot(r, hi, raw, n, v)) return -1;
+    if ((r->slot_row[lo] < 0 || v < r->slot_val[lo]) && keep_slot(r, lo, x, v)) return -1;
+    if ((r->slot_row[hi] < 0 || v > r->slot_val[hi]) && keep_slot(r, hi, x, v)) return -1;
   }
   return 0;
 }
@@ -323,20 +310,18 @@ static int produce(traj_reader *r) {
       return (minmax && flush_bucket(r)) || emit_footer(r);
     }
     if (nr < 0) continue; /* a malformed row */
-    r->tok = api_traj_tokens(r->tr, 0);
-    double t = api_traj_value(r->tr, 0, 0);
+    api_traj_row *x = api_traj_at(r->tr, 0);
+    r->row = x;
+    double t = api_traj_row_value(x, 0);
     if (minmax) {
       if (t < r->lo_s) continue;
       if (t > r->hi_s) {
         r->done = 1;
         return flush_bucket(r) || emit_footer(r);
       }
-      size_t n = 0; /* the row's text, kept whole */
-      if (api_traj_row_text(r->tr, 0, &r->raw, &r->raw_cap, &n)) return -1;
-      if (minmax_bucket(r, t)) return -1; /* may emit kept rows: r->tok is theirs then */
-      r->tok = api_traj_tokens(r->tr, 0);
-      if (minmax_row(r, r->raw, n, t)) return -1;
-      r->row++;
+      if (minmax_bucket(r, t)) return -1; /* may emit kept rows */
+      if (minmax_row(r, x, t)) return -1;
+      r->nrow++;
       continue;
     }
     if (t < r->q.t0_s) continue;
@@ -371,13 +356,10 @@ void traj_close(traj_reader *r) {
   api_traj_close(r->tr);
   free(r->path);
   free(r->sel);
-  free(r->split_tok);
   free(r->out);
-  free(r->raw);
-  for (int k = 0; k < r->nslot; k++)
-    free(r->slot_line[k]);
-  free(r->slot_line);
-  free(r->slot_cap);
+  for (int k = 0; r->slot_cpy && k < r->nslot; k++)
+    api_traj_row_free(r->slot_cpy[k]);
+  free(r->slot_cpy);
   free(r->slot_row);
   free(r->slot_val);
   free(r->slot_order);

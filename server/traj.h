@@ -1,13 +1,15 @@
 /* server/traj.h - streaming a run's trajectory file out as CSV, NDJSON or JSON.
  *
  * DESIGN
- * Workers write <data>/runs/<id>.csv with api_traj_write_header/row (the CLI's format:
- * "t_s,<channel>..." then "%.17g" numbers). A reader re-emits a selection of it in
- * bounded chunks for an MHD content-reader callback, so a response of any length
- * costs one line buffer and one output buffer, never a cJSON tree. Numbers are copied
- * as the file's text, so every format carries the exact digits the CLI wrote (bit for
- * bit); non-finite values become null in the JSON formats. A partial last line (the
- * worker is still writing) ends the stream.
+ * Workers write <data>/runs/<id>.csv (the name is historic) in the binary format of
+ * api/trajectory.h (raw doubles, no text formatting during the run); files of earlier
+ * versions hold text CSV ("t_s,<channel>..." then "%.17g" numbers) and are read the same
+ * way. A reader re-emits a selection of it in bounded chunks for an MHD content-reader
+ * callback, so a response of any length costs one row buffer and one output buffer, never
+ * a cJSON tree. A text file's numbers are copied as its text; a binary file's are printed
+ * with "%.17g" (the CLI writer's format), so every format carries the exact digits the
+ * CLI writes for the same doubles (bit for bit); non-finite values become null in the JSON
+ * formats. A partial last row (the worker is still writing) ends the stream.
  * Min/max decimation (q.points) picks whole rows of the file, never computed values:
  * each channel's true maximum and minimum over the window are among the rows sent.
  */

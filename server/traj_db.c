@@ -9,6 +9,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "api/trajectory.h"
 #include "server/log.h"
 
 /* A growing byte buffer. */
@@ -17,6 +18,7 @@ typedef struct acc {
   size_t n, cap;
 } acc;
 
+/* Appends n bytes of p (NULL: n bytes left for the caller to fill at a->b + a->n - n). */
 static int acc_put(acc *a, const char *p, size_t n) {
   if (a->n + n > a->cap) {
     size_t cap = a->cap ? a->cap : (size_t)TRAJ_DB_CHUNK + 65536;
@@ -27,7 +29,7 @@ static int acc_put(acc *a, const char *p, size_t n) {
     a->b = g;
     a->cap = cap;
   }
-  memcpy(a->b + a->n, p, n);
+  if (p) memcpy(a->b + a->n, p, n);
   a->n += n;
   return 0;
 }
@@ -46,10 +48,50 @@ static int put_chunk(store *st, const char *id, long long token, int idx, const 
   return rc;
 }
 
+/* A binary file (api/trajectory.h) of header h and rows of rb bytes, already open as f:
+ * chunk 0 starts with the header, every chunk holds whole rows (the time span from their
+ * first doubles); a partial last row is not uploaded. */
+static int upload_binary(store *st, const char *id, long long token, FILE *f, long long h,
+                         long long rb, double *bytes) {
+  long long per = TRAJ_DB_CHUNK / rb > 0 ? TRAJ_DB_CHUNK / rb : 1; /* rows per chunk */
+  acc a = {0};
+  int rc = store_chunk_clear(st, id, token), idx = 0;
+  if (rc == STORE_OK && (acc_put(&a, NULL, (size_t)h) || fread(a.b, 1, (size_t)h, f) != (size_t)h))
+    rc = STORE_EIO;
+  unsigned char *row = malloc((size_t)rb);
+  if (!row) rc = STORE_EIO;
+  double t0 = 0, t1 = 0;
+  long long rows = 0;
+  while (rc == STORE_OK && fread(row, 1, (size_t)rb, f) == (size_t)rb) {
+    double t = api_traj_bin_time(row);
+    if (rows++ == 0) t0 = t;
+    t1 = t;
+    if (acc_put(&a, (const char *)row, (size_t)rb)) rc = STORE_EIO;
+    if (rc == STORE_OK && rows == per) {
+      rc = put_chunk(st, id, token, idx++, &a, t0, t1, bytes);
+      a.n = 0;
+      rows = 0;
+    }
+  }
+  if (rc == STORE_OK && ferror(f)) rc = STORE_EIO;
+  if (rc == STORE_OK && (a.n > 0 || idx == 0))
+    rc = put_chunk(st, id, token, idx++, &a, t0, t1, bytes);
+  free(row);
+  free(a.b);
+  return rc;
+}
+
 int traj_db_upload(store *st, const char *id, long long token, const char *path, double *bytes) {
   if (bytes) *bytes = 0;
+  long long h = 0, rb = 0;
+  int layout = api_traj_bin_layout(path, &h, &rb);
   FILE *f = fopen(path, "rb");
   if (!f) return STORE_NOTFOUND;
+  if (layout != 0) {
+    int rc = layout == 1 ? upload_binary(st, id, token, f, h, rb, bytes) : STORE_EIO;
+    fclose(f);
+    return rc;
+  }
   int rc = store_chunk_clear(st, id, token);
   acc a = {0};
   char *line = NULL;

@@ -1,10 +1,13 @@
 /* server/traj_db.h - a run's trajectory file in a shared store, as compressed chunks.
  *
  * DESIGN
- * With a shared store (PostgreSQL) any replica serves any run, but a run's trajectory CSV
+ * With a shared store (PostgreSQL) any replica serves any run, but a run's trajectory file
  * is written to the local disk of the replica that ran it. Before the run's final
  * transition that replica uploads the file as chunks of about TRAJ_DB_CHUNK bytes, cut at
- * row boundaries, each zlib-compressed and tagged with the time span of its rows (t0..t1),
+ * row boundaries (the file's bytes as they are: binary rows, or the text CSV lines of
+ * earlier versions; chunk 0 starts with the header, so the concatenation is the file and
+ * the reader tells the format by its first bytes), each zlib-compressed and tagged with
+ * the time span of its rows (t0..t1),
  * fenced by the run's lease token like every other write of the run. A replica asked for
  * a trajectory, a spectrum or a render of a finished run it does not have on disk
  * downloads the chunks once into <data>/runs/<id>.csv (written to a temporary name and

@@ -19,6 +19,10 @@ typedef struct entry {
   unsigned char *data; /* memory entry (owned), or NULL */
   size_t len;
   char *path; /* file entry */
+  /* stream entry: read until 0 (-1 = error), then closed */
+  ssize_t (*read)(void *user, char *buf, size_t max);
+  void (*close)(void *user);
+  void *user;
   uint32_t crc, csize, usize, offset;
 } entry;
 
@@ -88,6 +92,19 @@ int zipw_add_file(zipw *z, const char *name, const char *path) {
   return e->path ? 0 : -1;
 }
 
+int zipw_add_stream(zipw *z, const char *name, ssize_t (*read)(void *user, char *buf, size_t max),
+                    void (*close)(void *user), void *user) {
+  entry *e = add(z, name);
+  if (!e) {
+    close(user);
+    return -1;
+  }
+  e->read = read;
+  e->close = close;
+  e->user = user;
+  return 0;
+}
+
 /* Queues n bytes of output (n <= the room left). */
 static void emit(zipw *z, const void *p, size_t n) {
   memcpy(z->out + z->out_len, p, n);
@@ -145,6 +162,16 @@ static long next_input(zipw *z, entry *e) {
     memcpy(z->in, e->data + z->mem_pos, n);
     z->mem_pos += n;
     return (long)n;
+  }
+  if (e->read) {
+    size_t got = 0;
+    while (got < CHUNK) {
+      ssize_t n = e->read(e->user, (char *)z->in + got, CHUNK - got);
+      if (n < 0) return -1;
+      if (n == 0) break;
+      got += (size_t)n;
+    }
+    return (long)got;
   }
   size_t n = fread(z->in, 1, CHUNK, z->f);
   return ferror(z->f) ? -1 : (long)n;
@@ -269,6 +296,7 @@ void zipw_free(zipw *z) {
     free(z->e[i].name);
     free(z->e[i].data);
     free(z->e[i].path);
+    if (z->e[i].close) z->e[i].close(z->e[i].user);
   }
   free(z);
 }

@@ -24,6 +24,11 @@ zipw *zipw_new(double mtime_unix_s);
 int zipw_add_mem(zipw *z, const char *name, const void *data, size_t len);
 /* Adds an entry read from path when the stream reaches it (taken as it is then). */
 int zipw_add_file(zipw *z, const char *name, const char *path);
+/* Adds an entry read from a pull stream (read gives up to max bytes, 0 at its end, -1 on
+ * an error) when the stream reaches it; close(user) when the archive is freed (also when
+ * this fails: -1). */
+int zipw_add_stream(zipw *z, const char *name, ssize_t (*read)(void *user, char *buf, size_t max),
+                    void (*close)(void *user), void *user);
 /* Copies up to max bytes of the archive; 0 at its end, -1 on an error (a file that
  * cannot be read, or past 4 GiB). */
 ssize_t zipw_read(zipw *z, char *buf, size_t max);

@@ -719,7 +719,7 @@ static int report_images(char *html, char **img, int max) {
  * bundle's files are the run's (the trajectory byte for byte); `run --report` writes the
  * same pictures. Then /metrics' process metrics, build_info and request durations. */
 static void test_report_bundle_metrics(void **state) {
-  fixture *f = *state;
+  (void)state;
   char *text = slurp("api/examples/drao-flight1.json");
   cJSON *sc = cJSON_Parse(text);
   free(text);
@@ -779,12 +779,15 @@ static void test_report_bundle_metrics(void **state) {
   int nz = unzip_all((const unsigned char *)r.body, r.len, z, 16);
   const zentry *traj = zfind(z, nz, "trajectory.csv");
   assert_non_null(traj);
+  /* the run's trajectory as CSV: what GET .../trajectory sends (the file is binary) */
   char csv[200];
-  snprintf(csv, sizeof csv, "%s/runs/%s.csv", f->dir, id);
-  char *file = slurp(csv);
-  assert_int_equal(traj->len, strlen(file));
-  assert_memory_equal(traj->data, file, traj->len);
-  free(file);
+  snprintf(csv, sizeof csv, "/v1/runs/%s/trajectory", id);
+  resp tc = get(csv);
+  assert_int_equal(tc.code, 200);
+  assert_memory_equal(tc.body, "t_s,", 4);
+  assert_int_equal(traj->len, tc.len);
+  assert_memory_equal(traj->data, tc.body, traj->len);
+  resp_free(&tc);
   const zentry *scz = zfind(z, nz, "scenario.json");
   assert_non_null(scz);
   assert_int_equal(scz->len, strlen(body));

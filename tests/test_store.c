@@ -11,7 +11,10 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "api/file.h"
+#include "api/trajectory.h"
 #include "server/store.h"
+#include "server/traj_db.h"
 
 /* the backend of the group being run, and its PostgreSQL server */
 static const store_type *backend;
@@ -543,6 +546,92 @@ static void test_chunks(void **state) {
   assert_int_equal(n, 0);
 }
 
+/* A run's trajectory file through the shared store (server/traj_db.c): a binary file of
+ * several chunks (whole rows each, chunk 0 with the header, the time span of their rows)
+ * and a text CSV file of an earlier version both come back byte for byte, and read the
+ * same through the one reader. */
+static void test_traj_db_formats(void **state) {
+  fx *f = *state;
+  store_run r = make_run("k1", NULL);
+  assert_int_equal(store_insert(f->st, &r, "queued", "{}"), STORE_OK);
+  store_run c;
+  assert_int_equal(store_claim(f->st, "r", "o", 1, 30, &c), STORE_OK);
+  long long tok = c.lease_token;
+  store_run_clear(&c);
+  enum { NCH = 129, ROWS = 2500 }; /* 1040-byte rows: 2.6 MB, 3 chunks */
+  sim_channel *chs = calloc(NCH, sizeof *chs);
+  for (int k = 0; k < NCH; k++) {
+    snprintf(chs[k].name, sizeof chs[k].name, "p%d.x", k);
+    chs[k].unit = "m";
+  }
+  sim_channels ch = {.n = NCH, .ch = chs};
+  double *row = calloc(NCH, sizeof *row);
+  char src[2][128], back[2][128];
+  for (int fmt = 0; fmt < 2; fmt++) { /* 0: binary, 1: text CSV */
+    snprintf(src[fmt], sizeof src[fmt], "%s/src%d", f->dir, fmt);
+    snprintf(back[fmt], sizeof back[fmt], "%s/back%d", f->dir, fmt);
+    FILE *o = fopen(src[fmt], "wb");
+    assert_int_equal((fmt ? api_traj_write_header : api_traj_bin_write_header)(o, &ch), 0);
+    for (int i = 0; i < ROWS; i++) {
+      for (int k = 0; k < NCH; k++)
+        row[k] = sin(0.01 * i + k) / 3.0;
+      assert_int_equal((fmt ? api_traj_write_row : api_traj_bin_write_row)(o, 0.1 * i, row, NCH),
+                       0);
+    }
+    fclose(o);
+    double bytes = 0;
+    assert_int_equal(traj_db_upload(f->st, "k1", tok, src[fmt], &bytes), STORE_OK);
+    assert_true(bytes > 0);
+    if (fmt == 0) {
+      store_chunk cs[4];
+      int n = 0;
+      assert_int_equal(store_chunks(f->st, "k1", 0, 4, cs, &n), STORE_OK);
+      assert_int_equal(n, 3);
+      long long h = api_traj_bin_header_bytes(&ch), rb = api_traj_bin_row_bytes(NCH);
+      long long rows0 = (cs[0].raw_len - h) / rb;
+      assert_int_equal((cs[0].raw_len - h) % rb, 0);
+      assert_int_equal(cs[1].raw_len % rb, 0);
+      assert_true(cs[0].t0_s == 0 && cs[0].t1_s == 0.1 * (double)(rows0 - 1));
+      assert_true(cs[1].t0_s == 0.1 * (double)rows0);
+      assert_true(cs[2].t1_s == 0.1 * (ROWS - 1));
+      print_message("      binary trajectory: %d rows x %d values, %.0f B stored compressed "
+                    "(%.1f B a row)\n",
+                    ROWS, NCH + 1, bytes, bytes / ROWS);
+      store_chunks_clear(cs, n);
+    } else {
+      print_message("      text trajectory: %.0f B stored compressed (%.1f B a row)\n", bytes,
+                    bytes / ROWS);
+    }
+    assert_int_equal(traj_db_fetch(f->st, "k1", back[fmt]), STORE_OK);
+    size_t la = 0, lb = 0;
+    char *a = api_read_file(src[fmt], 64 << 20, &la), *b = api_read_file(back[fmt], 64 << 20, &lb);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_int_equal(la, lb);
+    assert_memory_equal(a, b, la);
+    free(a);
+    free(b);
+  }
+  /* the two fetched files read the same */
+  api_traj_reader *rd[2];
+  for (int fmt = 0; fmt < 2; fmt++)
+    assert_int_equal(api_traj_open(back[fmt], &rd[fmt]), API_TRAJ_OK);
+  assert_int_equal(api_traj_is_binary(rd[0]), 1);
+  int rows = 0;
+  while (api_traj_next(rd[0]) == 1) {
+    assert_int_equal(api_traj_next(rd[1]), 1);
+    for (int k = 0; k <= NCH; k += 16)
+      assert_string_equal(api_traj_text(rd[0], 0, k), api_traj_text(rd[1], 0, k));
+    rows++;
+  }
+  assert_int_equal(rows, ROWS);
+  assert_int_equal(api_traj_next(rd[1]), 0);
+  api_traj_close(rd[0]);
+  api_traj_close(rd[1]);
+  free(row);
+  free(chs);
+}
+
 /* The batch tables: insert, get (with and without the definition), pages, states, run
  * rows replaced by index. */
 static void test_batches(void **state) {
@@ -640,6 +729,7 @@ int main(void) {
       PG_ONLY(test_claim_order_and_concurrency),
       PG_ONLY(test_expired_lease_reclaim),
       PG_ONLY(test_chunks),
+      PG_ONLY(test_traj_db_formats),
       cmocka_unit_test(test_names),
   };
   return cmocka_run_group_tests(tests, group_pg, group_pg_end);

@@ -10,6 +10,8 @@
 
 #include <cjson/cJSON.h>
 
+#include "api/traj_index.h"
+#include "api/trajectory.h"
 #include "server/traj.h"
 
 static char path[64];
@@ -224,11 +226,84 @@ static void test_minmax_keeps_peaks(void **state) {
   unlink(path);
 }
 
+/* The same rows stored as text CSV (the format of earlier versions) and as binary (the
+ * workers' now): every export (CSV, NDJSON, JSON; all channels or a selection; windows,
+ * strides, min/max decimation) is byte for byte the same, and a partial last row of either
+ * is not sent. */
+static void test_binary_exports_equal_text(void **state) {
+  (void)state;
+  enum { N = 3000 };
+  sim_channel chs[4] = {{.name = "a.x", .unit = "m"},
+                        {.name = "a.z", .unit = "m"},
+                        {.name = "l.tension_a", .unit = "N"},
+                        {.name = "b.psi_deg", .unit = "deg"}};
+  sim_channels ch = {.n = 4, .ch = chs};
+  char tpath[64], bpath[64];
+  FILE *f[2];
+  char *paths[2] = {tpath, bpath};
+  for (int k = 0; k < 2; k++) {
+    snprintf(paths[k], 64, "/tmp/aerotether-traj-XXXXXX");
+    int fd = mkstemp(paths[k]);
+    assert_true(fd >= 0);
+    f[k] = fdopen(fd, "wb");
+  }
+  assert_int_equal(api_traj_write_header(f[0], &ch), 0);
+  assert_int_equal(api_traj_bin_write_header(f[1], &ch), 0);
+  for (int i = 0; i < N; i++) {
+    double t = 0.01 * i;
+    double row[4] = {sin(0.1 * i) * 1e3 / 3.0, 1e-310 * i, exp(0.002 * i) - 1.0, -0.0};
+    if (i == 1234) row[2] = 1e6; /* a peak */
+    if (i == 17) row[0] = NAN;   /* non-finite: null in JSON, neither min nor max */
+    if (i == 18) row[1] = -INFINITY;
+    assert_int_equal(api_traj_write_row(f[0], t, row, 4), 0);
+    assert_int_equal(api_traj_bin_write_row(f[1], t, row, 4), 0);
+  }
+  /* a last row half written */
+  fputs("30.001,1,2", f[0]);
+  fwrite("\0\0\0\0\0\0\x3e\x40\1\2", 1, 10, f[1]);
+  fclose(f[0]);
+  fclose(f[1]);
+  const char *sel[] = {NULL, "l.tension_a,a.x,a.x,t_s", "b.psi_deg"};
+  const double win[][2] = {{-INFINITY, INFINITY}, {0.055, 21.3}, {29.0, 1e9}, {100, 200}};
+  int cases = 0;
+  for (int fmt = 0; fmt < TRAJ_FORMAT_COUNT; fmt++)
+    for (int c = 0; c < 3; c++)
+      for (int w = 0; w < 4; w++)
+        for (int mode = 0; mode < 3; mode++) {
+          traj_query q = {.format = (traj_format)fmt,
+                          .channels = sel[c],
+                          .t0_s = win[w][0],
+                          .t1_s = win[w][1],
+                          .stride = mode == 1 ? 7 : 1,
+                          .points = mode == 2 ? 37 : 0};
+          char *out[2];
+          for (int k = 0; k < 2; k++) {
+            snprintf(path, sizeof path, "%s", paths[k]);
+            int rc;
+            out[k] = read_all(&q, &rc);
+            assert_int_equal(rc, 0);
+          }
+          if (strcmp(out[0], out[1]) != 0)
+            print_error("format %d, channels %s, window %d, mode %d differ\n", fmt,
+                        sel[c] ? sel[c] : "(all)", w, mode);
+          assert_string_equal(out[0], out[1]);
+          if (w == 0 && c == 0 && mode == 0 && fmt == TRAJ_CSV)
+            assert_non_null(strstr(out[1], "\n29.990000000000002,")); /* the last whole row */
+          cases++;
+          free(out[0]);
+          free(out[1]);
+        }
+  assert_int_equal(cases, 3 * 3 * 4 * 3);
+  unlink(tpath);
+  unlink(bpath);
+  api_traj_index_remove(tpath);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_csv_all_is_identity), cmocka_unit_test(test_selection_window_stride),
       cmocka_unit_test(test_ndjson_and_json),     cmocka_unit_test(test_errors),
-      cmocka_unit_test(test_minmax_keeps_peaks),
+      cmocka_unit_test(test_minmax_keeps_peaks),  cmocka_unit_test(test_binary_exports_equal_text),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
