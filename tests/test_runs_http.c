@@ -852,6 +852,76 @@ static void test_report_bundle_metrics(void **state) {
   free(body);
 }
 
+/* Restarts the fixture's server on its data directory, writing text CSV trajectories (the
+ * format of earlier versions) or binary ones. */
+static void restart(fixture *f, int traj_text) {
+  server_stop(f->srv);
+  server_config cfg = server_default_config();
+  cfg.port = 0;
+  cfg.data_dir = f->dir;
+  cfg.workers = 2;
+  cfg.http_threads = 2;
+  cfg.max_per_ip = 0;
+  cfg.traj_text = traj_text;
+  char err[256] = "";
+  assert_int_equal(server_start(&cfg, &f->srv, err, sizeof err), 0);
+  port = server_port(f->srv);
+}
+
+/* A run of the given name to its end; its id into id. */
+static void run_named(const char *name, char *id, size_t len) {
+  cJSON *o = submit_q(name, "");
+  snprintf(id, len, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
+}
+
+static char *traj_of(const char *id, const char *q) {
+  char path[300];
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory%s", id, q);
+  resp r = get(path);
+  assert_int_equal(r.code, 200);
+  char *body = strdup(r.body);
+  resp_free(&r);
+  return body;
+}
+
+/* An old data directory: a run whose file is text CSV (written by an earlier version) is
+ * served after an upgrade exactly like a new run of the same scenario stored binary, in
+ * every format and window; the files are told apart by their first bytes. */
+static void test_old_text_trajectories_served(void **state) {
+  fixture *f = *state;
+  char bin_id[40], text_id[40];
+  run_named("stored-binary", bin_id, sizeof bin_id);
+  restart(f, 1);
+  run_named("stored-text", text_id, sizeof text_id);
+  restart(f, 0);
+  char p[200];
+  snprintf(p, sizeof p, "%s/runs/%s.csv", f->dir, text_id);
+  char *file = slurp(p);
+  assert_memory_equal(file, "t_s,", 4);
+  free(file);
+  snprintf(p, sizeof p, "%s/runs/%s.csv", f->dir, bin_id);
+  FILE *b = fopen(p, "rb");
+  unsigned char magic[4] = {0};
+  assert_int_equal(fread(magic, 1, 4, b), 4);
+  fclose(b);
+  assert_memory_equal(magic,
+                      "\x89"
+                      "ATR",
+                      4);
+  const char *qs[] = {"", "?format=ndjson&channels=tether.tension_a,balloon.z&t0=0.06&t1=0.16",
+                      "?format=json&reduce=minmax&points=3", "?stride=2&t0=0.1"};
+  for (size_t k = 0; k < sizeof qs / sizeof qs[0]; k++) {
+    char *x = traj_of(bin_id, qs[k]), *y = traj_of(text_id, qs[k]);
+    if (strcmp(x, y) != 0) print_error("%s differs:\n%s\n---\n%s\n", qs[k], x, y);
+    assert_string_equal(x, y);
+    if (k == 0) assert_memory_equal(x, "t_s,", 4);
+    free(x);
+    free(y);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_labels_at_submission_and_filters, setup, teardown),
@@ -861,6 +931,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_validate_warnings, setup, teardown),
       cmocka_unit_test_setup_teardown(test_channels_and_degrees, setup, teardown),
       cmocka_unit_test_setup_teardown(test_report_bundle_metrics, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_old_text_trajectories_served, setup, teardown),
       cmocka_unit_test(test_store_adds_label_columns),
       cmocka_unit_test(test_parse_time_and_tokens),
   };
