@@ -200,6 +200,9 @@ $(BUILD)/bench_turb: $(BUILD)/tests/bench/bench_turb.o $(BUILD)/tests/support.o 
 $(BUILD)/bench_batch: $(BUILD)/tests/bench/bench_batch.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
+$(BUILD)/bench_traj: $(BUILD)/tests/bench/bench_traj.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
 # callgrind instructions per simulated second of the LAR turbulent example, with and without
 # the turbulence (load-independent; needs valgrind)
 bench-turb: deps
@@ -221,6 +224,8 @@ bench: deps
 	$(BUILD)/bench_wind
 	$(BUILD)/bench_render
 	$(BUILD)/bench_batch
+	@$(MAKE) --no-print-directory $(BUILD)/bench_traj
+	$(BUILD)/bench_traj
 	@command -v wrk >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && apt-get install -y -qq wrk >/dev/null; } || true
 	sh tests/bench/bench_http.sh $(BIN)
 
