@@ -251,8 +251,8 @@ static void service_case(svc s[2], const char *label, const char *body) {
          z[0] / z[1]);
   printf("%s export GET CSV (%.1f MB, the same bytes: %s): from binary %.3f s, from text "
          "%.3f s (%.1f vs %.1f us per row)\n",
-         label, eb[0] / 1048576.0, eb[0] == eb[1] ? "yes" : "NO", et[0], et[1],
-         1e6 * et[0] / rows, 1e6 * et[1] / rows);
+         label, eb[0] / 1048576.0, eb[0] == eb[1] ? "yes" : "NO", et[0], et[1], 1e6 * et[0] / rows,
+         1e6 * et[1] / rows);
 }
 
 int main(void) {
