@@ -13,7 +13,10 @@
  *   3. the stored bytes per row (file, and zlib level 6 as the PostgreSQL chunks store it);
  *   4. the export: GET .../trajectory (CSV) of the same run from each store: a binary file
  *      pays the %.17g formatting here instead of during the run.
- * Prints /proc/loadavg before and after: the machine is shared. */
+ * Prints /proc/loadavg before and after: the machine is shared.
+ * BENCH_TRAJ_HOOK=text|binary runs only part 1 with that writer, once, for callgrind:
+ *   valgrind --tool=callgrind --toggle-collect=write_rows build/bench_traj
+ * (instructions inside write_rows / the rows printed = instructions per row). */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdio.h>
@@ -282,6 +285,14 @@ int main(void) {
   int fd = mkstemp(path);
   if (fd < 0) return 1;
   close(fd);
+  const char *only = getenv("BENCH_TRAJ_HOOK");
+  if (only) { /* one writer, once: callgrind's instructions per row */
+    double dt = write_rows(&c, strcmp(only, "binary") == 0, path);
+    unlink(path);
+    printf("sample hook (%s), %d rows of %d values: %.2f us per row\n", only, c.rows, c.ncol,
+           1e6 * dt);
+    return 0;
+  }
   double hook[2][REPS], hr[REPS];
   for (int rep = 0; rep < REPS; rep++) {
     for (int k = 0; k < 2; k++) {
