@@ -219,6 +219,18 @@ typedef struct sim_model {
   int *line_breakable;   /* 1 when line l can break (load or schedule) (n_lines) */
   int n_events;          /* scheduled breaks */
   sim_event_def *events; /* n_events, in time order */
+  /* the linearly implicit integrator's structure (sim/implicit.h) */
+  int n_hubs;     /* free points: the nodes where lines meet, solved densely (-) */
+  int *hub_of;    /* hub index of each free node, -1 for a line's interior node (n_free) */
+  int *hub_node;  /* free node of each hub (n_hubs; allocated n_free) */
+  int *hub_rigid; /* rigid body of each hub, -1 for a point mass (n_hubs; allocated n_free) */
+  int *hub_off;   /* first unknown of each hub in the hubs' system: 3 per point mass, 6 per
+                     rigid body (translation of O, then its rotation) (n_hubs + 1; allocated
+                     n_free + 1) */
+  int *line_hub;  /* hub index of each line's ends a, b (the carrier of an attachment point), -1
+                     for a fixed end (2 n_lines) */
+  int *line_att;  /* the attachment point (sim_rigid.attach_r index) of each line end on a rigid
+                     body, -1 at the node O or elsewhere (2 n_lines) */
 } sim_model;
 
 /* Mutable per-run data; one allocation sized from the model. */
@@ -282,7 +294,21 @@ typedef struct sim_data {
   sim_break_record *breaks; /* the breaks in time order (n_breaks of n_lines) */
   int n_breaks;             /* breaks so far */
   int next_event;           /* the next scheduled break of m->events */
+  /* the linearly implicit integrator's factors (sim/implicit.h), rebuilt every step */
+  double *imp_el;   /* per element SIM_IMP_EL: unit vector q (3), EA/l_u - N/l, N/l (N/m),
+                       then the matrix block's alpha, beta (kg) */
+  double *imp_node; /* per free node SIM_IMP_NODE: D^-1 (1/kg) (9), U, V (-, m) (18 each), the
+                       eliminated right-hand side (kg m/s^2) (3), the mass factored (kg) */
+  double *imp_hub;  /* the hubs' dense matrix n^2 (kg, kg m, kg m^2; n = hub_off[n_hubs]), its
+                       right-hand side and solution (n each); per hub its rotation matrix (9) and
+                       mass block (36, a point's mass first); per line its ends' maps T (2 x 18);
+                       the factor's time (s), step (s), steps since and breaks (4) */
 } sim_data;
+
+/* Sizes of the implicit integrator's arrays (doubles): per element, per free node, hubs. */
+#define SIM_IMP_EL              8
+#define SIM_IMP_NODE            52
+#define SIM_IMP_HUB(nd, nh, nl) ((nd) * (nd) + 2 * (nd) + 45 * (nh) + 36 * (nl) + 4)
 
 /* Compiles a definition. On error returns < 0 and fills err; *out is NULL. */
 int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err);
@@ -367,7 +393,10 @@ void sim_data_copy(const sim_model *m, sim_data *dst, const sim_data *src);
   X(double, el_f, 8 * SIM_PAD4(m->n_elements))                                                     \
   X(int, elem_broken, m->n_elements)                                                               \
   X(int, line_broken, m->n_lines)                                                                  \
-  X(sim_break_record, breaks, m->n_lines)
+  X(sim_break_record, breaks, m->n_lines)                                                          \
+  X(double, imp_el, SIM_IMP_EL * m->n_elements)                                                    \
+  X(double, imp_node, SIM_IMP_NODE * m->n_free)                                                    \
+  X(double, imp_hub, SIM_IMP_HUB(m->hub_off[m->n_hubs], m->n_hubs, m->n_lines))
 /* The scalar members of sim_data: X(type, member). */
 #define SIM_DATA_SCALARS(X)                                                                        \
   X(double, t) X(int, steady_air) X(int, n_slack) X(int, n_breaks) X(int, next_event)
