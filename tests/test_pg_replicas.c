@@ -531,7 +531,10 @@ static void test_fenced_write(void **state) {
     if (go) break;
     usleep(20000);
   }
-  /* a second replica, then r1 freezes mid-run */
+  /* r1 freezes mid-run (at once: the run takes about 0.3 s), then a second replica starts */
+  kill(reps[0].pid, SIGSTOP);
+  pid_t frozen = reps[0].pid;
+  reps[0].pid = -1; /* not asked while frozen */
   n_reps = 2;
   replica *r2 = &reps[1];
   memset(r2, 0, sizeof *r2);
@@ -540,9 +543,6 @@ static void test_fenced_write(void **state) {
   snprintf(r2->name, sizeof r2->name, "r2");
   r2->port = pgtest_free_port();
   rep_start(r2);
-  kill(reps[0].pid, SIGSTOP);
-  pid_t frozen = reps[0].pid;
-  reps[0].pid = -1; /* not asked while frozen */
   char ids[1][64];
   snprintf(ids[0], 64, "%s", id);
   wait_all_terminal(ids, 1, 120);
