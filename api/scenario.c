@@ -82,9 +82,10 @@ typedef struct sim_in {
   sim_run_config run;
   sim_relax_config relax;
   int initial;
+  int trajectory;
 } sim_in;
 
-enum { S_DUR, S_DT, S_OUT, S_INTEG, S_INIT, S_CHECK, S_TOL, S_ITER, S_STATS, S_N };
+enum { S_DUR, S_DT, S_OUT, S_INTEG, S_INIT, S_CHECK, S_TOL, S_ITER, S_STATS, S_TRAJ, S_N };
 static const api_row sim_rows[S_N] = {
     API_NUM("duration_s", sim_in, run.duration_s, API_HAS_DEF | API_LO_OPEN, 0, 1e6, 100, "s"),
     /* a number or "auto" (the default, handled before the walk: api_scenario_parse) */
@@ -104,6 +105,7 @@ static const api_row sim_rows[S_N] = {
              2e6),
     /* absent: sim_run's default, the end of the turbulence ramp (issue 16) */
     API_NUM("stats_start_s", sim_in, run.stats_start_s, 0, 0, 1e6, 0, "s"),
+    API_BOOL("trajectory", sim_in, trajectory, API_HAS_DEF, 1),
 };
 static const api_table sim_table = API_TABLE(sim_rows);
 
@@ -294,6 +296,7 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
   s->run = sim_default_run_config();
   s->relax = sim_default_relax_config();
   s->initial = API_INITIAL_STATIC_EQUILIBRIUM;
+  s->trajectory = 1;
   s->safety = api_safety_default_limits();
   api_scenario_hash(text, len, s->hash); /* provenance: the bytes as given */
 
@@ -325,12 +328,13 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
     }
   }
   if (rf[R_SIM]) {
-    sim_in si = {s->run, s->relax, (int)s->initial};
+    sim_in si = {s->run, s->relax, (int)s->initial, s->trajectory};
     const cJSON *sf[S_N];
     api_fields_object(errs, rf[R_SIM], "/simulation", &sim_table, &si, sf);
     s->run = si.run;
     s->relax = si.relax;
     s->initial = (api_initial)si.initial;
+    s->trajectory = si.trajectory;
   }
   if (rf[R_CTRL]) scn_control(&c, rf[R_CTRL], s, points_ok);
   if (rf[R_EVENTS]) scn_events(&c, rf[R_EVENTS], s);

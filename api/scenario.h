@@ -70,6 +70,8 @@ typedef struct api_scenario {
                                 point indices resolved */
   sim_run_config run;        /* duration, dt, output interval, integrator */
   api_initial initial;
+  int trajectory; /* simulation.trajectory: 1 (the default) the run stores its trajectory; 0
+                     it keeps only its summary (statistics, metrics): batches of many runs */
   sim_relax_config relax;
   long total_nodes;   /* nodes the model will have (attachment nodes included) */
   double total_steps; /* duration_s / dt_s */

@@ -372,6 +372,7 @@ static int ctx_stop(void *user) {
 
 static int on_header(void *user, const sim_channels *ch) {
   run_ctx *c = user;
+  if (!c->traj) return ctx_cancelled(c); /* simulation.trajectory false: the summary only */
   if ((c->j->cfg.traj_text ? api_traj_write_header : api_traj_bin_write_header)(c->traj, ch)) {
     c->write_error = errno ? errno : -1;
     return 1;
@@ -381,6 +382,7 @@ static int on_header(void *user, const sim_channels *ch) {
 
 static int on_sample(void *user, double t_s, const double *row, int n) {
   run_ctx *c = user;
+  if (!c->traj) return ctx_cancelled(c);
   if ((c->j->cfg.traj_text ? api_traj_write_row : api_traj_bin_write_row)(c->traj, t_s, row, n)) {
     c->write_error = errno ? errno : -1;
     return 1;
@@ -539,9 +541,10 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
   /* cancel and shutdown reach the initial statics/relaxation and the inverse statics */
   sc->relax.cancel = (sim_cancel){.stop = ctx_stop, .user = &c};
   sc->control.inverse.statics.relax.cancel = sc->relax.cancel;
-  api_traj_index_remove(path); /* the file starts again */
-  c.traj = fopen(path, "w");
-  if (!c.traj) {
+  api_traj_index_remove(path);       /* the file starts again */
+  if (!sc->trajectory) unlink(path); /* none: not an earlier attempt's either */
+  c.traj = sc->trajectory ? fopen(path, "w") : NULL;
+  if (sc->trajectory && !c.traj) {
     char msg[2600];
     snprintf(msg, sizeof msg, "cannot write the trajectory file %s: %s", path, strerror(errno));
     storage_fault(j, "%s", msg);
@@ -549,7 +552,7 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
     metrics_run_finished(j->m, RUN_FAILED, 0);
     goto out;
   }
-  setvbuf(c.traj, NULL, _IOFBF, 1 << 16);
+  if (c.traj) setvbuf(c.traj, NULL, _IOFBF, 1 << 16);
   api_run_sink sink = {
       .user = &c, .on_header = on_header, .on_sample = on_sample, .on_progress = on_progress};
   cJSON *summary = NULL;
@@ -558,7 +561,7 @@ static void run_claimed(jobs *j, run_task *rt, store_run *rr) {
   int rc = api_run(sc, &sink, &summary, &serr);
   /* durable before "succeeded": the rows are on disk when the state says so */
   double sync_s = 0;
-  int cerr = close_synced(j, c.traj, &sync_s);
+  int cerr = c.traj ? close_synced(j, c.traj, &sync_s) : 0;
   if (cerr && !c.write_error) c.write_error = cerr;
   double wall = mono_now() - wall0;
   int cancel = atomic_load(&rt->task.cancel);

@@ -17,7 +17,7 @@ void server_output_size(const api_scenario *sc, double *rows, double *values_per
   double n = r->output_dt_s > 0 && r->dt_s > 0
                  ? floor(r->duration_s / fmax(r->output_dt_s, r->dt_s) + 1e-9)
                  : sc->total_steps;
-  *rows = n + 1.0;
+  *rows = sc->trajectory ? n + 1.0 : 0.0; /* simulation.trajectory false: nothing stored */
   *values_per_row = ch + 1.0;
 }
 

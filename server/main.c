@@ -197,12 +197,14 @@ typedef struct cli_sink {
 
 static int cli_header(void *user, const sim_channels *ch) {
   cli_sink *s = user;
+  if (!s->csv) return 0; /* simulation.trajectory false */
   if (api_traj_write_header(s->csv, ch)) s->io_error = 1;
   return s->io_error;
 }
 
 static int cli_sample(void *user, double t, const double *row, int n) {
   cli_sink *s = user;
+  if (!s->csv) return 0;
   if (api_traj_write_row(s->csv, t, row, n)) s->io_error = 1;
   return s->io_error;
 }
@@ -289,8 +291,11 @@ static int cmd_run(int argc, char **argv) {
     api_scenario_free(sc);
     return EXIT_IO;
   }
-  cli_sink s = {.csv = fopen(csv_path, "w"), .bar = !quiet && isatty(2), .last_percent = -1};
-  if (!s.csv) {
+  if (!sc->trajectory) unlink(csv_path); /* simulation.trajectory false: none (not an old one) */
+  cli_sink s = {.csv = sc->trajectory ? fopen(csv_path, "w") : NULL,
+                .bar = !quiet && isatty(2),
+                .last_percent = -1};
+  if (sc->trajectory && !s.csv) {
     fprintf(stderr, "aerotether run: cannot write %s: %s\n", csv_path, strerror(errno));
     api_scenario_free(sc);
     return EXIT_IO;
@@ -299,7 +304,7 @@ static int cmd_run(int argc, char **argv) {
   cJSON *summary = NULL;
   sim_error err = {0};
   rc = api_run(sc, &sink, &summary, &err);
-  if (fclose(s.csv) != 0) s.io_error = 1;
+  if (s.csv && fclose(s.csv) != 0) s.io_error = 1;
   api_scenario_free(sc);
   if (s.io_error) {
     fprintf(stderr, "aerotether run: write error on %s\n", csv_path);
@@ -323,7 +328,8 @@ static int cmd_run(int argc, char **argv) {
     fprintf(stderr, "aerotether run: cannot write %s\n", sum_path);
     return EXIT_IO;
   }
-  if (!quiet) fprintf(stderr, "wrote %s and %s\n", sum_path, csv_path);
+  if (!quiet)
+    fprintf(stderr, "wrote %s%s%s\n", sum_path, s.csv ? " and " : "", s.csv ? csv_path : "");
   if (report) {
     char msg[400] = "";
     int rrc = report_write_from_dir(out, report, msg, sizeof msg);

@@ -922,6 +922,99 @@ static void test_old_text_trajectories_served(void **state) {
   }
 }
 
+/* simulation.trajectory false (issue 15: batch runs keep only their metrics): the run
+ * succeeds with its whole summary, stores no trajectory file (nor an earlier one), and the
+ * trajectory and spectrum routes answer 409 no-trajectory; a batch gets it through its
+ * overrides and its table holds every run's metrics. */
+static void test_runs_without_trajectory(void **state) {
+  fixture *f = *state;
+  char *body = scenario("summary-only");
+  cJSON *sc = cJSON_Parse(body);
+  free(body);
+  cJSON_AddFalseToObject(cJSON_GetObjectItem(sc, "simulation"), "trajectory");
+  body = cJSON_PrintUnformatted(sc);
+  resp r = post("/v1/runs", body);
+  assert_int_equal(r.code, 202);
+  cJSON *o = json(&r);
+  char id[40], path[300];
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
+  snprintf(path, sizeof path, "/v1/runs/%s/result", id);
+  r = get(path);
+  o = json(&r);
+  const cJSON *z = cJSON_GetObjectItem(cJSON_GetObjectItem(o, "channels"), "balloon.z");
+  assert_true(cJSON_IsNumber(cJSON_GetObjectItem(z, "std")));
+  assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(o, "run"), "samples")->valuedouble > 0);
+  cJSON_Delete(o);
+  resp_free(&r);
+  snprintf(path, sizeof path, "%s/runs/%s.csv", f->dir, id);
+  assert_int_equal(access(path, F_OK), -1);
+  const char *routes[] = {"trajectory", "spectrum?channels=balloon.z"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(path, sizeof path, "/v1/runs/%s/%s", id, routes[i]);
+    r = get(path);
+    if (r.code != 409) print_error("%s: %ld %s\n", path, r.code, r.body);
+    assert_int_equal(r.code, 409);
+    assert_non_null(strstr(r.body, "no-trajectory"));
+    resp_free(&r);
+  }
+  /* a batch: the override on every run, the metrics in the table */
+  cJSON_DeleteItemFromObject(cJSON_GetObjectItem(sc, "simulation"), "trajectory");
+  cJSON *def = cJSON_CreateObject();
+  cJSON_AddStringToObject(def, "name", "summary-only-grid");
+  cJSON_AddItemToObject(cJSON_AddObjectToObject(def, "base"), "scenario", sc);
+  cJSON_AddFalseToObject(cJSON_AddObjectToObject(def, "overrides"), "/simulation/trajectory");
+  cJSON *ax = cJSON_CreateObject();
+  cJSON_AddStringToObject(ax, "pointer", "/environment/wind/speed_m_s");
+  cJSON_AddItemToObject(ax, "values", cJSON_CreateDoubleArray((const double[]){4, 6}, 2));
+  cJSON *axes = cJSON_AddArrayToObject(cJSON_AddObjectToObject(def, "sweep"), "axes");
+  cJSON_AddItemToArray(axes, ax);
+  cJSON_AddItemToArray(cJSON_AddArrayToObject(def, "metrics"),
+                       cJSON_CreateString("tension_max.tether"));
+  free(body);
+  body = cJSON_PrintUnformatted(def);
+  cJSON_Delete(def);
+  r = post("/v1/batches", body);
+  free(body);
+  if (r.code != 202) print_error("batch: %ld %s\n", r.code, r.body);
+  assert_int_equal(r.code, 202);
+  o = json(&r);
+  char bid[64];
+  snprintf(bid, sizeof bid, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  snprintf(path, sizeof path, "/v1/batches/%s", bid);
+  double t0 = now_s();
+  for (;;) {
+    r = get(path);
+    o = json(&r);
+    int done = strcmp(jstr(o, "status"), "running") != 0;
+    cJSON_Delete(o);
+    resp_free(&r);
+    if (done) break;
+    assert_true(now_s() - t0 < 120);
+    usleep(20000);
+  }
+  snprintf(path, sizeof path, "/v1/batches/%s/table", bid);
+  r = get(path);
+  o = json(&r);
+  int n = 0;
+  const cJSON *row;
+  cJSON_ArrayForEach(row, cJSON_GetObjectItem(o, "rows")) {
+    const cJSON *t = cJSON_GetObjectItem(cJSON_GetObjectItem(row, "metrics"), "tension_max.tether");
+    assert_true(cJSON_IsNumber(t) && t->valuedouble > 0);
+    char file[300];
+    snprintf(file, sizeof file, "%s/runs/%s.csv", f->dir, jstr(row, "run_id"));
+    assert_int_equal(access(file, F_OK), -1);
+    n++;
+  }
+  assert_int_equal(n, 2);
+  cJSON_Delete(o);
+  resp_free(&r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_labels_at_submission_and_filters, setup, teardown),
@@ -932,6 +1025,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_channels_and_degrees, setup, teardown),
       cmocka_unit_test_setup_teardown(test_report_bundle_metrics, setup, teardown),
       cmocka_unit_test_setup_teardown(test_old_text_trajectories_served, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_runs_without_trajectory, setup, teardown),
       cmocka_unit_test(test_store_adds_label_columns),
       cmocka_unit_test(test_parse_time_and_tokens),
   };
