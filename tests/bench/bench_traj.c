@@ -9,7 +9,7 @@
  *      one storing binary, one text CSV), the run's own wall time (summary run.wall_s,
  *      everything from the statics to the last row), at output_dt_s 0.1 (the example, 300 s
  *      at dt 1 ms) and at every step (a worst case, BENCH_TRAJ_STEP_S simulated seconds,
- *      default 20): min and median, and the ratio;
+ *      default 20): min and median, and the ratio (BENCH_TRAJ_REPS repetitions, default 3);
  *   3. the stored bytes per row (file, and zlib level 6 as the PostgreSQL chunks store it);
  *   4. the export: GET .../trajectory (CSV) of the same run from each store: a binary file
  *      pays the %.17g formatting here instead of during the run.
@@ -34,7 +34,8 @@
 #include "server/serve.h"
 #include "tests/http_client.h"
 
-enum { REPS = 5, SERVICE_REPS = 3, CAPTURE = 2000 };
+enum { REPS = 5, MAX_SERVICE_REPS = 15, CAPTURE = 2000 };
+static int service_reps = 3; /* BENCH_TRAJ_REPS */
 
 static void loadavg(const char *when) {
   char buf[128] = "?";
@@ -215,14 +216,15 @@ static double export_csv(const svc *s, const char *id, double *bytes) {
   resp r = get(path);
   double dt = mono() - t0;
   *bytes = (double)r.len;
+  long code = r.code;
   resp_free(&r);
-  return r.code == 200 ? dt : NAN;
+  return code == 200 ? dt : NAN;
 }
 
 static void service_case(svc s[2], const char *label, const char *body) {
-  double wall[2][SERVICE_REPS], ratio[SERVICE_REPS];
+  double wall[2][MAX_SERVICE_REPS], ratio[MAX_SERVICE_REPS];
   run_out last[2];
-  for (int rep = 0; rep < SERVICE_REPS; rep++) {
+  for (int rep = 0; rep < service_reps; rep++) {
     for (int k = 0; k < 2; k++) { /* alternate which store goes first */
       int w = (rep + k) % 2;
       if (run_on(&s[w], body, &last[w])) exit(1);
@@ -232,12 +234,12 @@ static void service_case(svc s[2], const char *label, const char *body) {
   }
   double mn[2], md[2];
   for (int w = 0; w < 2; w++) {
-    double v[SERVICE_REPS];
+    double v[MAX_SERVICE_REPS];
     memcpy(v, wall[w], sizeof v);
-    md[w] = median(v, SERVICE_REPS);
+    md[w] = median(v, service_reps);
     mn[w] = v[0];
   }
-  double rmed = median(ratio, SERVICE_REPS);
+  double rmed = median(ratio, service_reps);
   long rows = last[0].rows;
   printf("%s, %ld rows: run wall binary min %.3f s median %.3f s; text CSV min %.3f s median "
          "%.3f s; text/binary min %.3fx, median %.3fx; saved per row %.1f us (medians)\n",
@@ -315,6 +317,9 @@ int main(void) {
   /* 2.-4. the service */
   svc s[2];
   if (svc_start(&s[0], 0) || svc_start(&s[1], 1)) return 1;
+  const char *reps = getenv("BENCH_TRAJ_REPS");
+  if (reps && atoi(reps) >= 1)
+    service_reps = atoi(reps) < MAX_SERVICE_REPS ? atoi(reps) : MAX_SERVICE_REPS;
   const char *env = getenv("BENCH_TRAJ_STEP_S");
   double step_s = env ? atof(env) : 20.0;
   body = scenario(0.1, 0);
