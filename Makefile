@@ -69,7 +69,7 @@ TEST_BIN   := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BIN        := $(BUILD)/aerotether
 
 .PHONY: npm-tools
-.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb serve clean deps format check-format validate
+.PHONY: all test asan tsan tsan-run chaos chaos-pg bench-pg bench bench-instr bench-turb bench-sixdof serve clean deps format check-format validate
 all: deps
 	@$(MAKE) --no-print-directory $(BIN)
 
@@ -200,14 +200,24 @@ $(BUILD)/bench_turb: $(BUILD)/tests/bench/bench_turb.o $(BUILD)/tests/support.o 
 $(BUILD)/bench_batch: $(BUILD)/tests/bench/bench_batch.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
 
+$(BUILD)/bench_traj: $(BUILD)/tests/bench/bench_traj.o $(BUILD)/tests/http_client.o $(BUILD)/tests/support.o $(BUILD)/libaerotether.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(CMOCKA_LIBS) $(PKG_LIBS) $(LDLIBS)
+
 # callgrind instructions per simulated second of the LAR turbulent example, with and without
-# the turbulence (load-independent; needs valgrind)
+# the turbulence, RK4 1 ms and auto, ros2 10 and 20 ms, and the derivative calls alone at 10
+# and 20 ms (load-independent; needs valgrind)
 bench-turb: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
 	@$(MAKE) --no-print-directory $(BUILD)/bench_turb
-	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto
+	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto 0.01:ros2 0.02:ros2
 
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
+# The 6-DOF body's cost in callgrind instructions (tools/bench_sixdof.sh; needs valgrind).
+bench-sixdof: deps
+	@sh tools/deps.sh /usr/bin/valgrind:valgrind
+	@$(MAKE) --no-print-directory $(BUILD)/bench
+	sh tools/bench_sixdof.sh $(BUILD)/bench
+
 bench-instr: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
 	@$(MAKE) --no-print-directory $(BUILD)/bench_instr
@@ -221,6 +231,8 @@ bench: deps
 	$(BUILD)/bench_wind
 	$(BUILD)/bench_render
 	$(BUILD)/bench_batch
+	@$(MAKE) --no-print-directory $(BUILD)/bench_traj
+	$(BUILD)/bench_traj
 	@command -v wrk >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && apt-get install -y -qq wrk >/dev/null; } || true
 	sh tests/bench/bench_http.sh $(BIN)
 
