@@ -90,6 +90,9 @@ def main():
                " return i.complete && i.naturalWidth > 0; })()", "the heat map image")
         if shots:
             p.screenshot(os.path.join(shots, "batch-page.png"))
+        # the heat map's layout arrives with its own request: wait for it too (without it the
+        # click position is NaN)
+        p.wait("layout !== null && layout.cell_w > 0", "the heat map's layout")
         want = p.js("table.rows.find(r => r.axes.len === 110 && r.axes.u === 8).run_id")
         xy = p.js("(() => { const i = document.getElementById('heat-img'), b = i.getBoundingClientRect();"
                   " const k = i.clientWidth / i.naturalWidth;"
