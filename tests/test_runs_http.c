@@ -719,7 +719,7 @@ static int report_images(char *html, char **img, int max) {
  * bundle's files are the run's (the trajectory byte for byte); `run --report` writes the
  * same pictures. Then /metrics' process metrics, build_info and request durations. */
 static void test_report_bundle_metrics(void **state) {
-  fixture *f = *state;
+  (void)state;
   char *text = slurp("api/examples/drao-flight1.json");
   cJSON *sc = cJSON_Parse(text);
   free(text);
@@ -779,12 +779,15 @@ static void test_report_bundle_metrics(void **state) {
   int nz = unzip_all((const unsigned char *)r.body, r.len, z, 16);
   const zentry *traj = zfind(z, nz, "trajectory.csv");
   assert_non_null(traj);
+  /* the run's trajectory as CSV: what GET .../trajectory sends (the file is binary) */
   char csv[200];
-  snprintf(csv, sizeof csv, "%s/runs/%s.csv", f->dir, id);
-  char *file = slurp(csv);
-  assert_int_equal(traj->len, strlen(file));
-  assert_memory_equal(traj->data, file, traj->len);
-  free(file);
+  snprintf(csv, sizeof csv, "/v1/runs/%s/trajectory", id);
+  resp tc = get(csv);
+  assert_int_equal(tc.code, 200);
+  assert_memory_equal(tc.body, "t_s,", 4);
+  assert_int_equal(traj->len, tc.len);
+  assert_memory_equal(traj->data, tc.body, traj->len);
+  resp_free(&tc);
   const zentry *scz = zfind(z, nz, "scenario.json");
   assert_non_null(scz);
   assert_int_equal(scz->len, strlen(body));
@@ -849,6 +852,169 @@ static void test_report_bundle_metrics(void **state) {
   free(body);
 }
 
+/* Restarts the fixture's server on its data directory, writing text CSV trajectories (the
+ * format of earlier versions) or binary ones. */
+static void restart(fixture *f, int traj_text) {
+  server_stop(f->srv);
+  server_config cfg = server_default_config();
+  cfg.port = 0;
+  cfg.data_dir = f->dir;
+  cfg.workers = 2;
+  cfg.http_threads = 2;
+  cfg.max_per_ip = 0;
+  cfg.traj_text = traj_text;
+  char err[256] = "";
+  assert_int_equal(server_start(&cfg, &f->srv, err, sizeof err), 0);
+  port = server_port(f->srv);
+}
+
+/* A run of the given name to its end; its id into id. */
+static void run_named(const char *name, char *id, size_t len) {
+  cJSON *o = submit_q(name, "");
+  snprintf(id, len, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
+}
+
+static char *traj_of(const char *id, const char *q) {
+  char path[300];
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory%s", id, q);
+  resp r = get(path);
+  assert_int_equal(r.code, 200);
+  char *body = strdup(r.body);
+  resp_free(&r);
+  return body;
+}
+
+/* An old data directory: a run whose file is text CSV (written by an earlier version) is
+ * served after an upgrade exactly like a new run of the same scenario stored binary, in
+ * every format and window; the files are told apart by their first bytes. */
+static void test_old_text_trajectories_served(void **state) {
+  fixture *f = *state;
+  char bin_id[40], text_id[40];
+  run_named("stored-binary", bin_id, sizeof bin_id);
+  restart(f, 1);
+  run_named("stored-text", text_id, sizeof text_id);
+  restart(f, 0);
+  char p[200];
+  snprintf(p, sizeof p, "%s/runs/%s.csv", f->dir, text_id);
+  char *file = slurp(p);
+  assert_memory_equal(file, "t_s,", 4);
+  free(file);
+  snprintf(p, sizeof p, "%s/runs/%s.csv", f->dir, bin_id);
+  FILE *b = fopen(p, "rb");
+  unsigned char magic[4] = {0};
+  assert_int_equal(fread(magic, 1, 4, b), 4);
+  fclose(b);
+  assert_memory_equal(magic,
+                      "\x89"
+                      "ATR",
+                      4);
+  const char *qs[] = {"", "?format=ndjson&channels=tether.tension_a,balloon.z&t0=0.06&t1=0.16",
+                      "?format=json&reduce=minmax&points=3", "?stride=2&t0=0.1"};
+  for (size_t k = 0; k < sizeof qs / sizeof qs[0]; k++) {
+    char *x = traj_of(bin_id, qs[k]), *y = traj_of(text_id, qs[k]);
+    if (strcmp(x, y) != 0) print_error("%s differs:\n%s\n---\n%s\n", qs[k], x, y);
+    assert_string_equal(x, y);
+    if (k == 0) assert_memory_equal(x, "t_s,", 4);
+    free(x);
+    free(y);
+  }
+}
+
+/* simulation.trajectory false (issue 15: batch runs keep only their metrics): the run
+ * succeeds with its whole summary, stores no trajectory file (nor an earlier one), and the
+ * trajectory and spectrum routes answer 409 no-trajectory; a batch gets it through its
+ * overrides and its table holds every run's metrics. */
+static void test_runs_without_trajectory(void **state) {
+  fixture *f = *state;
+  char *body = scenario("summary-only");
+  cJSON *sc = cJSON_Parse(body);
+  free(body);
+  cJSON_AddFalseToObject(cJSON_GetObjectItem(sc, "simulation"), "trajectory");
+  body = cJSON_PrintUnformatted(sc);
+  resp r = post("/v1/runs", body);
+  assert_int_equal(r.code, 202);
+  cJSON *o = json(&r);
+  char id[40], path[300];
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
+  snprintf(path, sizeof path, "/v1/runs/%s/result", id);
+  r = get(path);
+  o = json(&r);
+  const cJSON *z = cJSON_GetObjectItem(cJSON_GetObjectItem(o, "channels"), "balloon.z");
+  assert_true(cJSON_IsNumber(cJSON_GetObjectItem(z, "std")));
+  assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(o, "run"), "samples")->valuedouble > 0);
+  cJSON_Delete(o);
+  resp_free(&r);
+  snprintf(path, sizeof path, "%s/runs/%s.csv", f->dir, id);
+  assert_int_equal(access(path, F_OK), -1);
+  const char *routes[] = {"trajectory", "spectrum?channels=balloon.z"};
+  for (int i = 0; i < 2; i++) {
+    snprintf(path, sizeof path, "/v1/runs/%s/%s", id, routes[i]);
+    r = get(path);
+    if (r.code != 409) print_error("%s: %ld %s\n", path, r.code, r.body);
+    assert_int_equal(r.code, 409);
+    assert_non_null(strstr(r.body, "no-trajectory"));
+    resp_free(&r);
+  }
+  /* a batch: the override on every run, the metrics in the table */
+  cJSON_DeleteItemFromObject(cJSON_GetObjectItem(sc, "simulation"), "trajectory");
+  cJSON *def = cJSON_CreateObject();
+  cJSON_AddStringToObject(def, "name", "summary-only-grid");
+  cJSON_AddItemToObject(cJSON_AddObjectToObject(def, "base"), "scenario", sc);
+  cJSON_AddFalseToObject(cJSON_AddObjectToObject(def, "overrides"), "/simulation/trajectory");
+  cJSON *ax = cJSON_CreateObject();
+  cJSON_AddStringToObject(ax, "pointer", "/environment/wind/speed_m_s");
+  cJSON_AddItemToObject(ax, "values", cJSON_CreateDoubleArray((const double[]){4, 6}, 2));
+  cJSON *axes = cJSON_AddArrayToObject(cJSON_AddObjectToObject(def, "sweep"), "axes");
+  cJSON_AddItemToArray(axes, ax);
+  cJSON_AddItemToArray(cJSON_AddArrayToObject(def, "metrics"),
+                       cJSON_CreateString("tension_max.tether"));
+  free(body);
+  body = cJSON_PrintUnformatted(def);
+  cJSON_Delete(def);
+  r = post("/v1/batches", body);
+  free(body);
+  if (r.code != 202) print_error("batch: %ld %s\n", r.code, r.body);
+  assert_int_equal(r.code, 202);
+  o = json(&r);
+  char bid[64];
+  snprintf(bid, sizeof bid, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  snprintf(path, sizeof path, "/v1/batches/%s", bid);
+  double t0 = now_s();
+  for (;;) {
+    r = get(path);
+    o = json(&r);
+    int done = strcmp(jstr(o, "status"), "running") != 0;
+    cJSON_Delete(o);
+    resp_free(&r);
+    if (done) break;
+    assert_true(now_s() - t0 < 120);
+    usleep(20000);
+  }
+  snprintf(path, sizeof path, "/v1/batches/%s/table", bid);
+  r = get(path);
+  o = json(&r);
+  int n = 0;
+  const cJSON *row;
+  cJSON_ArrayForEach(row, cJSON_GetObjectItem(o, "rows")) {
+    const cJSON *t = cJSON_GetObjectItem(cJSON_GetObjectItem(row, "metrics"), "tension_max.tether");
+    assert_true(cJSON_IsNumber(t) && t->valuedouble > 0);
+    char file[300];
+    snprintf(file, sizeof file, "%s/runs/%s.csv", f->dir, jstr(row, "run_id"));
+    assert_int_equal(access(file, F_OK), -1);
+    n++;
+  }
+  assert_int_equal(n, 2);
+  cJSON_Delete(o);
+  resp_free(&r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_labels_at_submission_and_filters, setup, teardown),
@@ -858,6 +1024,8 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_validate_warnings, setup, teardown),
       cmocka_unit_test_setup_teardown(test_channels_and_degrees, setup, teardown),
       cmocka_unit_test_setup_teardown(test_report_bundle_metrics, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_old_text_trajectories_served, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_runs_without_trajectory, setup, teardown),
       cmocka_unit_test(test_store_adds_label_columns),
       cmocka_unit_test(test_parse_time_and_tokens),
   };
