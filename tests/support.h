@@ -41,6 +41,20 @@ struct api_scenario *support_parse_doc(const struct cJSON *doc);
 void support_expect_body_error(const char *path, int point, const char *key, const char *value,
                                const char *pointer, const char *fragment);
 
+/* The batch tests' scenario up to its "simulation" object: a balloon (20 kg, 3 m, net
+ * buoyancy 800 N, seed 3) on one 100 m tether of 4 elements in a 5 m/s constant wind with von
+ * Karman turbulence; the test appends "\"simulation\":{...}}". It has no '%' (a printf
+ * format may hold it). */
+#define SUPPORT_BALLOON_HEAD                                                                       \
+  "{\"name\":\"balloon\",\"seed\":3,\"points\":["                                                  \
+  "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"                               \
+  "{\"name\":\"balloon\",\"position_m\":[0,0,100],\"mass_kg\":20,"                                 \
+  "\"body\":{\"diameter_m\":3,\"net_buoyancy_N\":800}}],"                                          \
+  "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"       \
+  "\"elements\":4}],"                                                                              \
+  "\"environment\":{\"wind\":{\"profile\":\"constant\",\"speed_m_s\":5,"                           \
+  "\"turbulence\":{\"model\":\"von_karman\"}}},"
+
 /* The machine's load averages ("1.23 0.98 0.50"), for timing figures; a static buffer. */
 const char *support_loadavg(void);
 

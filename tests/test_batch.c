@@ -17,14 +17,7 @@
 /* A balloon on one 100 m tether in a 5 m/s wind with von Karman turbulence: a second's
  * simulation is enough to differ between seeds. */
 #define BALLOON                                                                                    \
-  "{\"name\":\"balloon\",\"seed\":3,\"points\":["                                                  \
-  "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"                               \
-  "{\"name\":\"balloon\",\"position_m\":[0,0,100],\"mass_kg\":20,"                                 \
-  "\"body\":{\"diameter_m\":3,\"net_buoyancy_N\":800}}],"                                          \
-  "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"       \
-  "\"elements\":4}],"                                                                              \
-  "\"environment\":{\"wind\":{\"profile\":\"constant\",\"speed_m_s\":5,"                           \
-  "\"turbulence\":{\"model\":\"von_karman\"}}},"                                                   \
+  SUPPORT_BALLOON_HEAD                                                                             \
   "\"simulation\":{\"duration_s\":1,\"dt_s\":0.002,\"output_dt_s\":0.1,"                           \
   "\"initial\":\"as_given\"}}"
 

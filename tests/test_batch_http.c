@@ -21,14 +21,7 @@
 
 /* A balloon on a 4-element tether in turbulent wind; DURATION substituted. */
 #define BALLOON_FMT                                                                                \
-  "{\"name\":\"balloon\",\"seed\":3,\"points\":["                                                  \
-  "{\"name\":\"anchor\",\"kind\":\"fixed\",\"position_m\":[0,0,0]},"                               \
-  "{\"name\":\"balloon\",\"position_m\":[0,0,100],\"mass_kg\":20,"                                 \
-  "\"body\":{\"diameter_m\":3,\"net_buoyancy_N\":800}}],"                                          \
-  "\"lines\":[{\"name\":\"tether\",\"from\":\"anchor\",\"to\":\"balloon\",\"length_m\":100,"       \
-  "\"elements\":4}],"                                                                              \
-  "\"environment\":{\"wind\":{\"profile\":\"constant\",\"speed_m_s\":5,"                           \
-  "\"turbulence\":{\"model\":\"von_karman\"}}},"                                                   \
+  SUPPORT_BALLOON_HEAD                                                                             \
   "\"simulation\":{\"duration_s\":%g,\"dt_s\":0.001,\"output_dt_s\":0.5,"                          \
   "\"initial\":\"as_given\"}}"
 
