@@ -964,7 +964,7 @@ static enum MHD_Result h_submit(server *s, struct MHD_Connection *c, req *r) {
   }
   double rows, per_row, used;
   server_output_size(sc, &rows, &per_row);
-  double need = rows * per_row * SERVER_BYTES_PER_VALUE;
+  double need = rows * per_row * SERVER_STORED_BYTES_PER_VALUE;
   if (server_quota_room(s, need, &used) != 0) {
     api_scenario_free(sc);
     free(labels);

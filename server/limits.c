@@ -41,13 +41,13 @@ int server_limits_check(const server_limits *l, const api_scenario *sc, api_erro
                    "the run would write %.0f trajectory rows (duration_s / output_dt_s + 1); "
                    "this server keeps at most %.0f per run: raise output_dt_s to at least %.6g s",
                    rows, l->max_samples, sc->run.duration_s / (l->max_samples - 1));
-  double bytes = rows * per_row * SERVER_BYTES_PER_VALUE;
+  double bytes = rows * per_row * SERVER_STORED_BYTES_PER_VALUE;
   if (l->max_traj_bytes > 0 && bytes > l->max_traj_bytes)
     api_errors_add(errs, "/simulation/output_dt_s",
                    "the trajectory would take about %.0f MB (%.0f rows x %.0f values x %.0f B); "
                    "this server keeps at most %.0f MB per run: raise output_dt_s or shorten "
                    "duration_s",
-                   bytes / 1048576.0, rows, per_row, SERVER_BYTES_PER_VALUE,
+                   bytes / 1048576.0, rows, per_row, SERVER_STORED_BYTES_PER_VALUE,
                    l->max_traj_bytes / 1048576.0);
   return errs->n + errs->truncated - n0;
 }

@@ -15,9 +15,13 @@ typedef struct server_limits {
   double max_traj_bytes;       /* trajectory file bytes per run (B); 0 = no limit */
 } server_limits;
 
-/* Bytes a trajectory value takes in the CSV (%.17g and a comma), the estimate used at
- * validation time; the worker counts the real bytes. */
+/* Bytes a trajectory value takes in the CSV (%.17g and a comma): the CLI's trajectory.csv and
+ * every CSV export, an upper estimate. */
 #define SERVER_BYTES_PER_VALUE 24.0
+/* Bytes a value takes in the service's stored trajectory (binary rows of doubles, api/trajectory.h;
+ * the header aside): the estimate of the bounds and the quota at validation time; the worker
+ * counts the real bytes. */
+#define SERVER_STORED_BYTES_PER_VALUE 8.0
 
 /* Trajectory rows and values per row (time + channels) of a run of sc, computed as the
  * runner will (duration / output interval + 1; the channel count of sim_channels_create,
