@@ -409,7 +409,7 @@ static void test_chaos_kill9(void **state) {
     tref[k] = trajectory(&reps[0], ref_ids[k], &tlen[k]);
   }
   /* a long run followed by a stream on r1, which is the first to be killed */
-  char *long_body = scenario("followed", 150, 5);
+  char *long_body = scenario("followed", 600, 5); /* seconds of wall: still running at the kill */
   char follow_id[64];
   submit_to(&reps[1], long_body, follow_id);
   sse_follow f1 = {.port = reps[0].port, .timeout_s = 60};
