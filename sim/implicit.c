@@ -188,10 +188,10 @@ static void hub_masses(const sim_model *m, sim_data *d, const hubs *H) {
   }
 }
 
-void sim_implicit_elements(const sim_model *m, sim_data *d, double h) {
+void sim_implicit_elements(const sim_model *m, const sim_data *d, double h, double *out) {
   const double gh = SIM_ROS2_GAMMA * h, gh2 = gh * gh;
   for (int k = 0; k < m->n_elements; k++) {
-    double *e = d->imp_el + SIM_IMP_EL * k;
+    double *e = out + SIM_IMP_EL * k;
     const double nk = d->elem_tension[k];
     memset(e, 0, sizeof(double) * SIM_IMP_EL);
     if (!(nk > 0.0) || sim_element_broken(d, k)) continue;
@@ -211,10 +211,11 @@ void sim_implicit_elements(const sim_model *m, sim_data *d, double h) {
   }
 }
 
-void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double *v, double *out) {
+void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double *el_data,
+                            const double *v, double *out) {
   memset(out, 0, sizeof(double) * 3 * (size_t)m->n_free);
   for (int k = 0; k < m->n_elements; k++) {
-    const double *e = d->imp_el + SIM_IMP_EL * k;
+    const double *e = el_data + SIM_IMP_EL * k;
     if (e[3] == 0.0 && e[4] == 0.0) continue;
     const sim_element *el = &d->elements[k];
     const int ca = sim_node_carrier(m, el->a), cb = sim_node_carrier(m, el->b);
@@ -231,7 +232,7 @@ void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double 
 }
 
 int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
-  sim_implicit_elements(m, d, h);
+  sim_implicit_elements(m, d, h, d->imp_el);
   const hubs H = hubs_of(m, d);
   const int n = H.n;
   double *S = H.S;

@@ -42,14 +42,17 @@ int sim_implicit_step_ros2(const sim_model *m, sim_data *d, double dt);
  * strains, masses). Returns 0 or SIM_EDIVERGED (not positive definite). */
 int sim_implicit_factor(const sim_model *m, sim_data *d, double h);
 
-/* The elements' stiffness data (unit vector, EA/l_u - N/l, N/l; sim/model.h imp_el) at the
- * data's last evaluation, and the blocks' alpha, beta for step h (s). */
-void sim_implicit_elements(const sim_model *m, sim_data *d, double h);
+/* The elements' stiffness data (SIM_IMP_EL per element, the layout of sim/model.h's imp_el: unit
+ * vector, EA/l_u - N/l, N/l) at the data's last evaluation, and the blocks' alpha, beta for step
+ * h (s), into out. The factor writes d->imp_el; the guard its own copy, so that the factor a step
+ * reuses (SIM_ROS2_REFACTOR) stays the one its solves were built for. */
+void sim_implicit_elements(const sim_model *m, const sim_data *d, double h, double *out);
 
 /* out = K v over the free nodes' positions (3 n_free each; N from m): the stiffness the implicit
- * part holds, from imp_el (sim_implicit_elements), line ends at attachment points moving with
+ * part holds, from el_data (sim_implicit_elements), line ends at attachment points moving with
  * their body's O (sim/stepguard.h's residual estimate). */
-void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double *v, double *out);
+void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double *el_data,
+                            const double *v, double *out);
 
 /* Solves W k = r in place for one stage vector (n_state), with the factors of the last
  * sim_implicit_factor: k_v, k_x of the free nodes as above, the other entries k = r. */

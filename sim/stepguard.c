@@ -11,7 +11,8 @@
 sim_omega *sim_omega_create(const sim_model *m) {
   size_t n3 = 3 * (size_t)m->n_free, ns = (size_t)m->n_state;
   size_t nl = (size_t)m->n_lines;
-  sim_omega *o = calloc(1, sizeof *o + sizeof(double) * (3 * n3 + 3 * ns + nl));
+  size_t ne = SIM_IMP_EL * (size_t)m->n_elements;
+  sim_omega *o = calloc(1, sizeof *o + sizeof(double) * (3 * n3 + 3 * ns + nl + ne));
   if (!o) return NULL;
   double *base = (double *)(o + 1);
   o->n3 = (int)n3;
@@ -22,6 +23,7 @@ sim_omega *sim_omega_create(const sim_model *m) {
   o->f1 = o->f0 + ns;
   o->len_ref = o->f1 + ns;
   o->kv = o->len_ref + nl;
+  o->el = o->kv + n3;
   o->line = -1;
   return o;
 }
@@ -94,7 +96,7 @@ double sim_omega_estimate(const sim_model *m, sim_data *d, sim_omega *o, int n_i
   if (n_iter <= 0) n_iter = o->started ? SIM_OMEGA_ITER_WARM : SIM_OMEGA_ITER_FIRST;
   d->steady_air = 1;
   sim_derivative(m, d, d->t, d->y, o->f0);
-  if (o->residual) sim_implicit_elements(m, d, 0.0); /* K_W at the state */
+  if (o->residual) sim_implicit_elements(m, d, 0.0, o->el); /* K_W at the state */
   if (!o->started) {
     start_vector(m, d, o);
     for (int i = 0; i < n3; i++)
@@ -126,7 +128,7 @@ double sim_omega_estimate(const sim_model *m, sim_data *d, sim_omega *o, int n_i
     for (int i = 0; i < n3; i++)
       o->y1[i] += eps * o->v[i];
     sim_derivative(m, d, d->t, o->y1, o->f1);
-    if (o->residual) sim_implicit_stiffness(m, d, o->v, o->kv);
+    if (o->residual) sim_implicit_stiffness(m, d, o->el, o->v, o->kv);
     rq = 0.0;
     for (int i = 0; i < n3; i++) {
       const double im = d->inv_mass[i / 3];

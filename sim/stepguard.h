@@ -46,6 +46,7 @@ typedef struct sim_omega {
   int residual;    /* 1: estimate the residual A - M^-1 K_W, what a linearly implicit integrator
                       leaves explicit (K_W the tethers' stiffness it holds, sim/implicit.h) */
   double *kv;      /* K_W v (3 n_free) */
+  double *el;      /* K_W's element data at the estimate's state (SIM_IMP_EL x n_elements) */
 } sim_omega;
 
 /* Workspace for model m (one allocation); NULL when out of memory. */

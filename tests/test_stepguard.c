@@ -10,6 +10,7 @@
 #include "api/runner.h"
 #include "api/scenario.h"
 #include "sim/consts.h"
+#include "sim/implicit.h"
 #include "sim/integrate.h"
 #include "sim/run.h"
 #include "sim/stepguard.h"
@@ -243,9 +244,17 @@ static void test_residual_of_elastic_systems(void **state) {
     sim_omega *o = sim_omega_create(m);
     double w = sim_omega_estimate(m, d, o, 0);
     sim_omega_free(o);
+    /* the residual estimate leaves the integrator's factor alone (a step may reuse it) */
+    sim_derivative(m, d, d->t, d->y, d->k[4]);
+    assert_int_equal(sim_implicit_factor(m, d, 0.01), 0);
+    const size_t nel = sizeof(double) * SIM_IMP_EL * (size_t)m->n_elements;
+    double *saved = malloc(nel);
+    memcpy(saved, d->imp_el, nel);
     o = sim_omega_create(m);
     o->residual = 1;
     double wr = sim_omega_estimate(m, d, o, 0);
+    assert_memory_equal(saved, d->imp_el, nel);
+    free(saved);
     print_message("%s: omega_max %.4g rad/s, residual %.3g rad/s\n", c ? "chain" : "oscillator", w,
                   wr);
     assert_true(w > 5.0);
