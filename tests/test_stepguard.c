@@ -192,6 +192,42 @@ static void test_auto_dt(void **state) {
   api_scenario_free(sc);
 }
 
+/* Zero false alarms: each example (first 20 s) with integrator it (NULL: its own) at "auto" and
+ * at fixed_dt (s; <= 0: its own dt_s) runs to the end. */
+static void no_false_alarms(const char *const *ex, size_t n, const sim_integrator_type *it,
+                            double fixed_dt) {
+  const char *name = it ? it->name : "given";
+  for (size_t i = 0; i < n; i++)
+    for (int a = 0; a < 2; a++) {
+      char path[128];
+      snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
+      double dt = fixed_dt;
+      if (!(dt > 0.0)) {
+        cJSON *doc = support_load_json(path);
+        dt = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "simulation"),
+                                              "dt_s")
+                 ->valuedouble;
+        cJSON_Delete(doc);
+      }
+      api_scenario *sc = lar(path, a ? 0.0 : dt, 20.0, 0);
+      if (it) sc->run.integrator = it;
+      sim_error err;
+      cJSON *sum = NULL;
+      int rc = run(sc, "leash.tension_b", NULL, &err, &sum);
+      if (rc)
+        print_error("%s %s dt %s: %s: %s\n", ex[i], name, a ? "auto" : "fixed", err.where,
+                    err.message);
+      assert_int_equal(rc, 0);
+      const cJSON *jr = cJSON_GetObjectItemCaseSensitive(sum, "run");
+      print_message("%-24s %-5s dt %-5s %.4g s  limit %.4g s  (%s)\n", ex[i], name,
+                    a ? "auto" : "fixed", cJSON_GetObjectItemCaseSensitive(jr, "dt_s")->valuedouble,
+                    cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(jr, "dt_limit_s")),
+                    cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(jr, "fastest_line")));
+      cJSON_Delete(sum);
+      api_scenario_free(sc);
+    }
+}
+
 /* Zero false alarms: every runnable example at its own dt_s and at "auto" (first 20 s). */
 static void test_no_false_alarms(void **state) {
   (void)state;
@@ -199,30 +235,7 @@ static void test_no_false_alarms(void **state) {
                       "drao-flight4",    "lar-spherical-slew",    "lar-spherical-turbulent",
                       "lar-spherical",   "lar-streamlined-table", "lar-streamlined",
                       "tcom365-harness", "tcom365-thunderstorm"};
-  for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++)
-    for (int a = 0; a < 2; a++) {
-      char path[128];
-      snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
-      cJSON *doc = support_load_json(path);
-      double dt = cJSON_GetObjectItemCaseSensitive(
-                      cJSON_GetObjectItemCaseSensitive(doc, "simulation"), "dt_s")
-                      ->valuedouble;
-      cJSON_Delete(doc);
-      api_scenario *sc = lar(path, a ? 0.0 : dt, 20.0, 0);
-      sim_error err;
-      cJSON *sum = NULL;
-      int rc = run(sc, "leash.tension_b", NULL, &err, &sum);
-      if (rc)
-        print_error("%s dt %s: %s: %s\n", ex[i], a ? "auto" : "given", err.where, err.message);
-      assert_int_equal(rc, 0);
-      const cJSON *jr = cJSON_GetObjectItemCaseSensitive(sum, "run");
-      print_message("%-24s dt %-5s %.4g s  limit %.4g s  (%s)\n", ex[i], a ? "auto" : "given",
-                    cJSON_GetObjectItemCaseSensitive(jr, "dt_s")->valuedouble,
-                    cJSON_GetObjectItemCaseSensitive(jr, "dt_limit_s")->valuedouble,
-                    cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(jr, "fastest_line")));
-      cJSON_Delete(sum);
-      api_scenario_free(sc);
-    }
+  no_false_alarms(ex, sizeof ex / sizeof ex[0], NULL, 0.0);
 }
 
 /* The linearly implicit ros2 (sim/implicit.h): its residual A - M^-1 K_W is ~0 where the
@@ -321,26 +334,7 @@ static void test_ros2_no_false_alarms(void **state) {
                       "drao-flight4",    "lar-spherical-slew",    "lar-spherical-turbulent",
                       "lar-spherical",   "lar-streamlined-table", "lar-streamlined",
                       "tcom365-harness", "tcom365-thunderstorm",  "tcom365-ballonet"};
-  for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++)
-    for (int a = 0; a < 2; a++) {
-      char path[128];
-      snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
-      api_scenario *sc = lar(path, a ? 0.0 : 15e-3, 20.0, 0);
-      sc->run.integrator = &sim_integrator_ros2;
-      sim_error err;
-      cJSON *sum = NULL;
-      int rc = run(sc, "leash.tension_b", NULL, &err, &sum);
-      if (rc)
-        print_error("%s ros2 dt %s: %s: %s\n", ex[i], a ? "auto" : "15 ms", err.where, err.message);
-      assert_int_equal(rc, 0);
-      const cJSON *jr = cJSON_GetObjectItemCaseSensitive(sum, "run");
-      print_message("%-24s ros2 dt %-5s %.4g s  residual limit %.4g s  (%s)\n", ex[i],
-                    a ? "auto" : "15 ms", cJSON_GetObjectItemCaseSensitive(jr, "dt_s")->valuedouble,
-                    cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(jr, "dt_limit_s")),
-                    cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(jr, "fastest_line")));
-      cJSON_Delete(sum);
-      api_scenario_free(sc);
-    }
+  no_false_alarms(ex, sizeof ex / sizeof ex[0], &sim_integrator_ros2, 15e-3);
 }
 
 int main(void) {

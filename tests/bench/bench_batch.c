@@ -24,16 +24,10 @@
 #include "server/batch.h"
 #include "server/serve.h"
 #include "tests/http_client.h"
+#include "tests/support.h"
 
 static void loadavg(const char *when) {
-  char buf[128] = "?";
-  FILE *f = fopen("/proc/loadavg", "r");
-  if (f) {
-    if (!fgets(buf, sizeof buf, f)) buf[0] = 0;
-    fclose(f);
-  }
-  buf[strcspn(buf, "\n")] = 0;
-  printf("loadavg %s: %s\n", when, buf);
+  printf("loadavg %s: %s\n", when, support_loadavg());
 }
 
 static char *grid_definition(double duration) {

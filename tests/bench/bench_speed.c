@@ -27,14 +27,7 @@ static double now(void) {
 }
 
 static void load(void) {
-  char buf[128] = "?";
-  FILE *f = fopen("/proc/loadavg", "r");
-  if (f) {
-    if (!fgets(buf, sizeof buf, f)) buf[0] = 0;
-    fclose(f);
-  }
-  buf[strcspn(buf, "\n")] = 0;
-  printf("load: %s\n", buf);
+  printf("load: %s\n", support_loadavg());
 }
 
 typedef struct result {

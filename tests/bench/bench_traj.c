@@ -33,19 +33,13 @@
 #include "api/trajectory.h"
 #include "server/serve.h"
 #include "tests/http_client.h"
+#include "tests/support.h"
 
 enum { REPS = 5, MAX_SERVICE_REPS = 15, CAPTURE = 2000 };
 static int service_reps = 3; /* BENCH_TRAJ_REPS */
 
 static void loadavg(const char *when) {
-  char buf[128] = "?";
-  FILE *f = fopen("/proc/loadavg", "r");
-  if (f) {
-    if (!fgets(buf, sizeof buf, f)) buf[0] = 0;
-    fclose(f);
-  }
-  buf[strcspn(buf, "\n")] = 0;
-  printf("loadavg %s: %s\n", when, buf);
+  printf("loadavg %s: %s\n", when, support_loadavg());
 }
 
 static int cmp(const void *a, const void *b) {
