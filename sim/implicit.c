@@ -534,10 +534,11 @@ int sim_implicit_step_ros2(const sim_model *m, sim_data *d, double dt) {
   const double t = d->t;
   sim_derivative(m, d, t, y, k1);
   /* W is rebuilt every SIM_ROS2_REFACTOR steps, and every step while an element is slack,
-     after a break, a change of step or a rewind (sim/implicit.h) */
+     after a break, a change of step or a rewind: a step not after the factor's time
+     (sim/implicit.h) */
   const hubs H = hubs_of(m, d);
   double *st = H.st;
-  if (st[2] >= SIM_ROS2_REFACTOR || d->n_slack > 0 || st[1] != dt || t < st[0] ||
+  if (st[2] >= SIM_ROS2_REFACTOR || d->n_slack > 0 || st[1] != dt || !(t > st[0]) ||
       st[3] != (double)d->n_breaks) {
     if (sim_implicit_factor(m, d, dt)) return SIM_EDIVERGED;
     st[0] = t;

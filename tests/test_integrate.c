@@ -56,10 +56,9 @@ static void test_ros2_solve_inverts_w(void **state) {
   (void)state;
   sim_system_def def;
   tm_lar_spherical(&def, 5.0);
-  sim_model *m = NULL;
-  sim_error err;
-  assert_int_equal(sim_model_create(&def, &m, &err), 0);
-  sim_data *d = sim_data_create(m);
+  sim_model *m;
+  sim_data *d;
+  support_build(&def, &m, &d);
   const double h = 0.01, gh = SIM_ROS2_GAMMA * h;
   const int n = m->n_state, nf = m->n_free;
   for (int k = 0; k < 3 * nf; k++) /* move off the initial state a little */
@@ -107,8 +106,32 @@ static void test_ros2_solve_inverts_w(void **state) {
   }
   print_message("ros2 solve: max |W k - r| = %.3g (|r| <= %.3g)\n", err_max, rmax);
   assert_true(err_max < 1e-9 * rmax);
-  sim_data_free(d);
-  sim_model_free(m);
+  support_release(m, d);
+  tm_free(&def);
+}
+
+/* A rewound data does not reuse the factor built for its earlier state: one step after
+ * sim_data_reset equals one step of a fresh data, bit for bit. */
+static void test_ros2_rewind_refactors(void **state) {
+  (void)state;
+  sim_system_def def;
+  tm_bench_line(&def, 8, 0.0); /* a taut chain, off its equilibrium (the straight chord, under its
+                                  weight): every element taut, so W is reused */
+  def.lines[0].length_m = 280.0;
+  sim_model *m;
+  sim_data *d1, *d2;
+  support_build(&def, &m, &d1);
+  d2 = sim_data_create(m);
+  for (int k = 0; k < 3 * m->n_free; k++) /* another (still taut) state for the first factor */
+    d1->y[k] += 2.0 * sin(1.3 * k);
+  assert_int_equal(sim_integrator_ros2.step(m, d1, 0.01), 0);
+  assert_int_equal(d1->n_slack, 0);
+  sim_data_reset(m, d1);
+  assert_int_equal(sim_integrator_ros2.step(m, d1, 0.01), 0);
+  assert_int_equal(sim_integrator_ros2.step(m, d2, 0.01), 0);
+  assert_memory_equal(d1->y, d2->y, sizeof(double) * (size_t)m->n_state);
+  sim_data_free(d2);
+  support_release(m, d1);
   tm_free(&def);
 }
 
@@ -137,6 +160,7 @@ int main(void) {
       cmocka_unit_test(test_semi_implicit_euler_first_order),
       cmocka_unit_test(test_ros2_second_order),
       cmocka_unit_test(test_ros2_solve_inverts_w),
+      cmocka_unit_test(test_ros2_rewind_refactors),
       cmocka_unit_test(test_find_by_name),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
