@@ -698,7 +698,7 @@ static void test_batch_survives_its_replica(void **state) {
 
   /* a second batch (longer runs) fed by r2, cancelled through r1 (restarted) */
   rep_start(&reps[0]);
-  char *sc2 = scenario("batched-long", 150, 5);
+  char *sc2 = scenario("batched-long", 600, 5); /* seconds each: some still queued at the cancel */
   char *body2 = malloc(strlen(sc2) + 1024);
   snprintf(body2, strlen(sc2) + 1024,
            "{\"name\":\"grid2\",\"base\":{\"scenario\":%s},\"sweep\":{\"axes\":[{\"name\":"
