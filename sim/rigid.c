@@ -9,6 +9,13 @@
 #include "sim/consts.h"
 #include "sim/quat.h"
 
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+#include <immintrin.h>
+#define SIM_RIGID_AVX2 1 /* the AVX2 body kernel (derivative_avx2), chosen by m->simd */
+#else
+#define SIM_RIGID_AVX2 0
+#endif
+
 #define QUAT_GAIN 10.0  /* restoring rate of |q| (1/s) */
 #define TINY_V2   1e-12 /* (m/s)^2 below which the air loads vanish */
 
@@ -280,6 +287,22 @@ int sim_rigid_build(const sim_model *m, int point, const sim_rigid_def *def, sim
   }
   r->fin_stall_s2 = full.fin_stall_s2;
   r->fin_stall_ids2 = full.fin_stall_ids2;
+  for (int i = 0; i < r->n_fins; i++) { /* the same constants, structure of arrays */
+    double(*c)[SIM_AERO_MAX_FINS] = r->fin_soa;
+    c[SIM_RIGID_FIN_RY][i] = r->fin_r[i][1];
+    c[SIM_RIGID_FIN_RZ][i] = r->fin_r[i][2];
+    c[SIM_RIGID_FIN_NY][i] = r->fin_n[i][1];
+    c[SIM_RIGID_FIN_NZ][i] = r->fin_n[i][2];
+    for (int j = 0; j < 3; j++) {
+      c[SIM_RIGID_FIN_AX + j][i] = r->fin_m[i][j];
+      c[SIM_RIGID_FIN_AN + j][i] = r->fin_m[i][3 + j];
+    }
+    c[SIM_RIGID_FIN_AREA][i] = r->fin_area[i];
+    c[SIM_RIGID_FIN_CNA][i] = r->fin_cna[i];
+    c[SIM_RIGID_FIN_CDC][i] = r->fin_cdc[i];
+    c[SIM_RIGID_FIN_CD0][i] = r->fin_cd0[i];
+    c[SIM_RIGID_FIN_KDI][i] = r->fin_kdi[i];
+  }
   /* mass matrix about O: real mass at G, apparent mass at B */
   double a_sph = 0.5 * h->length_m, vol = h->volume_m3;
   double b_sph = sqrt(3.0 * vol / (4.0 * SIM_PI * a_sph));
@@ -295,7 +318,7 @@ int sim_rigid_build(const sim_model *m, int point, const sim_rigid_def *def, sim
   add_inertia_at(r->m6, mm, bg, r->r_g);
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
-      r->i_o[3 * i + j] = r->m6[6 * (3 + i) + 3 + j];
+      r->i_o[3 * i + j] = r->i_o_t[3 * j + i] = r->m6[6 * (3 + i) + 3 + j];
   if (def->added_mass) {
     double mv = rho0 * vol, is = 0.2 * mv * (a_sph * a_sph + b_sph * b_sph);
     double aa[3] = {h->k1 * mv, h->k3 * mv, h->k3 * mv};
@@ -430,8 +453,10 @@ static inline double pos0(double x) {
   return x > 0.0 ? x : 0.0;
 }
 
-void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], const double w[3],
-                         double f[3], double mo[3]) {
+/* The hull's air loads on body r (sim_rigid_air_loads' arguments) into f, mo (set, not added);
+ * with a coefficient table the whole body's, and the return is 1 (no fins to add). */
+static inline int hull_loads(const sim_rigid *r, double rho, const double v[3], const double w[3],
+                             double f[3], double mo[3]) {
   double vb[3], t[3];
   f[0] = f[1] = f[2] = 0.0;
   mo[0] = mo[1] = mo[2] = 0.0;
@@ -442,7 +467,7 @@ void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], cons
   vb[2] += v[2];
   if (r->use_table) {
     table_loads(r, rho, vb, w, f, mo);
-    return;
+    return 1;
   }
   double c2 = vb[1] * vb[1] + vb[2] * vb[2], v2 = vb[0] * vb[0] + c2;
   if (v2 > TINY_V2) {
@@ -487,6 +512,12 @@ void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], cons
     mo[1] += t[1] - mn * en2;
     mo[2] += t[2] + mn * en1;
   }
+  return 0;
+}
+
+/* The fins' air loads on body r added to f, mo (sim_rigid_air_loads' arguments). */
+static inline void fin_loads(const sim_rigid *r, double rho, const double v[3], const double w[3],
+                             double f[3], double mo[3]) {
   /* fins, each in its local flow (omega x r: rotational damping); with v_i = v + w x r_i,
    * v_i.x = v_x + (w x r_i)_x, v_i.n = v.n + w.(r_i x n) and the moment
    * r_i x F_i = fx (r_i x e_x) + fn (r_i x n) */
@@ -507,6 +538,11 @@ void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], cons
     for (int j = 0; j < 3; j++)
       mo[j] += fx * ax[j] + fn * an[j];
   }
+}
+
+void sim_rigid_air_loads(const sim_rigid *r, double rho, const double v[3], const double w[3],
+                         double f[3], double mo[3]) {
+  if (!hull_loads(r, rho, v, w, f, mo)) fin_loads(r, rho, v, w, f, mo);
 }
 
 /* Solves the symmetric positive definite 7x7 system a x = b in place (Cholesky): the body and
@@ -589,11 +625,10 @@ static inline void mul(const double r[9], const double v[3], double o[3]) { /* R
   o[2] = r[6] * v[0] + r[7] * v[1] + r[8] * v[2];
 }
 
-/* Attitude matrix, the air at B (density, velocity) for body r at state y. */
-static void body_air(const sim_model *m, const sim_data *d, const sim_rigid *r, const double *q,
-                     double rot[9], double *rho, double u[3]) {
+/* The air at B (density, velocity) for body r with the attitude matrix rot. */
+static inline void air_at_b(const sim_model *m, const sim_data *d, const sim_rigid *r,
+                            const double rot[9], double *rho, double u[3]) {
   double rb[3];
-  sim_quat_to_matrix(q, rot); /* of q / |q| */
   const int k = r->node;
   const double *po = d->pos + 3 * k;
   mul(rot, r->r_b, rb);
@@ -609,15 +644,23 @@ static void body_air(const sim_model *m, const sim_data *d, const sim_rigid *r, 
   }
 }
 
-/* minv (36) = the inverse of the SPD matrix a6 (36), column by column. */
-static void invert6(const double *a6, double *minv) {
+/* Attitude matrix, the air at B (density, velocity) for body r at state y. */
+static void body_air(const sim_model *m, const sim_data *d, const sim_rigid *r, const double *q,
+                     double rot[9], double *rho, double u[3]) {
+  sim_quat_to_matrix(q, rot); /* of q / |q| */
+  air_at_b(m, d, r, rot, rho, u);
+}
+
+/* cache[0, 36) = the inverse of the SPD matrix a6 (36), column by column, and the same
+ * transposed at cache + SIM_RIGID_MINV_T (sim/rigid.h). */
+static void invert6(const double *a6, double *cache) {
   for (int c = 0; c < 6; c++) {
     double a[36], e[6] = {0, 0, 0, 0, 0, 0};
     memcpy(a, a6, sizeof a);
     e[c] = 1.0;
     chol6(a, e);
     for (int j = 0; j < 6; j++)
-      minv[6 * j + c] = e[j];
+      cache[6 * j + c] = cache[SIM_RIGID_MINV_T + 6 * c + j] = e[j];
   }
 }
 
@@ -669,6 +712,9 @@ static void attach_cache(const sim_data *d, const sim_rigid *r, double *cache) {
         io[3 * i + j] += mk * ((i == j ? r2 : 0.0) - rk[i] * rk[j]);
     }
   }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++)
+      cache[SIM_RIGID_IO_T + 3 * j + i] = io[3 * i + j];
 }
 
 void sim_rigid_slaved_kinematics(const sim_model *m, sim_data *d, const double *y) {
@@ -808,19 +854,68 @@ static void ballonet_accel(const sim_model *m, sim_data *d, const sim_rigid *r, 
           mr[6] * x[6];
 }
 
+/* The gross lift of body i at density rho (N). */
+static inline double body_lift(const sim_model *m, const sim_data *d, const sim_rigid *r, int i,
+                               double rho) {
+  return r->gas_on          ? sim_gas_lift(m, r, d->gas_mass[i], rho,
+                                           d->pos[3 * r->node + 2] + m->atmosphere.site_altitude_m, d->t,
+                                           NULL, NULL, NULL)
+         : r->rho_ref > 0.0 ? r->lift * rho / r->rho_ref
+                            : r->lift;
+}
+
+/* The drag factor 1/2 rho C_d A |u - v_O| of body r's unmodelled harness at O (kg/s) and
+ * u - v_O (m/s, inertial) into ro. */
+static inline double harness_drag(const sim_data *d, const sim_rigid *r, double ro[3]) {
+  const int k = r->node;
+  const double *ua = d->air_vel + 3 * k, *vo = d->vel + 3 * k;
+  ro[0] = ua[0] - vo[0];
+  ro[1] = ua[1] - vo[1];
+  ro[2] = ua[2] - vo[2];
+  return 0.5 * d->rho[k] * r->harness_cda * sqrt(ro[0] * ro[0] + ro[1] * ro[1] + ro[2] * ro[2]);
+}
+
+/* Body i's cache (sim/rigid.h) with its inverse mass matrix (and, with attachment points, its
+ * first moment and inertia) refreshed for the current lumped line masses. */
+static inline double *fresh_cache(const sim_data *d, const sim_rigid *r, int i) {
+  double *minv = d->rigid_minv + SIM_RIGID_CACHE * i;
+  if (r->n_attach) {
+    attach_cache(d, r, minv);
+    return minv;
+  }
+  const double ml = d->node_mass[r->node];
+  if (!(minv[36] == ml)) {
+    double a6[36];
+    memcpy(a6, r->m6, sizeof a6);
+    a6[0] += ml;
+    a6[7] += ml;
+    a6[14] += ml;
+    invert6(a6, minv);
+    minv[36] = ml;
+  }
+  return minv;
+}
+
+#if SIM_RIGID_AVX2
+static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
+                            const double *y, double *dydt);
+#endif
+
 void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, double *dydt) {
   for (int i = 0; i < m->n_rigid; i++) {
     const sim_rigid *r = &m->rigids[i];
+#if SIM_RIGID_AVX2
+    if (m->simd && !r->bal_on) { /* the same operations four at a time (bit-identical) */
+      derivative_avx2(m, d, r, i, y, dydt);
+      continue;
+    }
+#endif
     const int k = r->node;
     const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
     double rot[9], rho, u[3];
     body_air(m, d, r, q, rot, &rho, u);
     double *fi = d->force + 3 * k; /* lines and lumped line weight at O (inertial) */
-    double lift = r->gas_on          ? sim_gas_lift(m, r, d->gas_mass[i], rho,
-                                                    d->pos[3 * k + 2] + m->atmosphere.site_altitude_m, d->t,
-                                                    NULL, NULL, NULL)
-                  : r->rho_ref > 0.0 ? r->lift * rho / r->rho_ref
-                                     : r->lift;
+    double lift = body_lift(m, d, r, i, rho);
     double wt = r->mass * m->gravity;
     /* weight and lift in body axes: R^T e_Z is the third row of R */
     double wb[3] = {-wt * rot[6], -wt * rot[7], -wt * rot[8]};
@@ -844,10 +939,7 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
       }
     }
     if (r->aero_on && r->harness_cda > 0.0) { /* unmodelled harness: drag at O, air at O */
-      const double *ua = d->air_vel + 3 * k;
-      double ro[3] = {ua[0] - vo[0], ua[1] - vo[1], ua[2] - vo[2]}, hb[3];
-      double c =
-          0.5 * d->rho[k] * r->harness_cda * sqrt(ro[0] * ro[0] + ro[1] * ro[1] + ro[2] * ro[2]);
+      double ro[3], hb[3], c = harness_drag(d, r, ro);
       mul_t(rot, ro, hb);
       for (int j = 0; j < 3; j++)
         fb[j] += c * hb[j];
@@ -879,9 +971,8 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
        m w x (w x r_G), w x (I_O w); the inverse mass matrix, cached until a lumped line mass
        on the body changes (winches) */
     double wr[3], wwr[3], iw[3], wiw[3], b6[6], rhs[6];
-    double *minv = d->rigid_minv + SIM_RIGID_CACHE * i;
+    const double *minv = fresh_cache(d, r, i);
     if (r->n_attach) {
-      attach_cache(d, r, minv);
       const double *s1 = minv + 37 + SIM_RIGID_MAX_ATTACH, *io = s1 + 3;
       sim_vec3_cross(w, s1, wr);
       sim_vec3_cross(w, wr, wwr);
@@ -896,16 +987,6 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
       sim_vec3_cross(w, wr, wwr);
       mul(r->i_o, w, iw);
       sim_vec3_cross(w, iw, wiw);
-      const double ml = d->node_mass[k];
-      if (!(minv[36] == ml)) {
-        double a6[36];
-        memcpy(a6, r->m6, sizeof a6);
-        a6[0] += ml;
-        a6[7] += ml;
-        a6[14] += ml;
-        invert6(a6, minv);
-        minv[36] = ml;
-      }
       for (int j = 0; j < 3; j++) {
         rhs[j] = fb[j] - r->mass * wwr[j];
         rhs[3 + j] = mb[j] - wiw[j];
@@ -919,6 +1000,210 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
     body_rates_out(m, r, q, w, rot, b6, dydt);
   }
 }
+
+#if SIM_RIGID_AVX2
+/* The AVX2 body kernel: sim_rigid_derivative's operations (bodies without a ballonet) on
+ * 3-vectors held in the lanes 0..2 of a register (lane 3 unused) and on four fins at a time,
+ * each lane doing the scalar code's operations in its order (no FMA contraction, no
+ * reassociation): the results are bit-identical to the scalar path (tests/test_rigid.c). */
+#define AVX2 __attribute__((target("avx2")))
+
+AVX2 static inline __m256d ld3(const double *p) { /* p[0..2] (lane 3 = p[2]), never reading p[3] */
+  return _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm_loaddup_pd(p + 2), 1);
+}
+
+AVX2 static inline void st3(double *p, __m256d v) { /* p[0..2] = lanes 0..2 */
+  _mm_storeu_pd(p, _mm256_castpd256_pd128(v));
+  _mm_store_sd(p + 2, _mm256_extractf128_pd(v, 1));
+}
+
+/* sum_k M_k v[k] with M_k = m[3k..3k+3]: R^T v from R's rows (m = rot), R v from its columns
+ * (m = R^T): lane i is ((M_0i v0 + M_1i v1) + M_2i v2), as mul_t and mul. */
+AVX2 static inline __m256d mat3(const double *m, __m256d v0, __m256d v1, __m256d v2) {
+  __m256d o = _mm256_mul_pd(_mm256_loadu_pd(m), v0);
+  o = _mm256_add_pd(o, _mm256_mul_pd(_mm256_loadu_pd(m + 3), v1));
+  return _mm256_add_pd(o, _mm256_mul_pd(_mm256_loadu_pd(m + 6), v2));
+}
+
+AVX2 static inline __m256d mat3p(const double *m, const double *v) { /* mat3 of v[0..2] */
+  return mat3(m, _mm256_broadcast_sd(v), _mm256_broadcast_sd(v + 1), _mm256_broadcast_sd(v + 2));
+}
+
+AVX2 static inline __m256d mat3v(const double *m, __m256d v) { /* mat3 of v's lanes 0..2 */
+  return mat3(m, _mm256_permute4x64_pd(v, 0x00), _mm256_permute4x64_pd(v, 0x55),
+              _mm256_permute4x64_pd(v, 0xaa));
+}
+
+/* a x b as sim_vec3_cross: (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0). */
+AVX2 static inline __m256d cross3(__m256d a, __m256d b) {
+  const __m256d a1 = _mm256_permute4x64_pd(a, _MM_SHUFFLE(3, 0, 2, 1)),
+                a2 = _mm256_permute4x64_pd(a, _MM_SHUFFLE(3, 1, 0, 2)),
+                b1 = _mm256_permute4x64_pd(b, _MM_SHUFFLE(3, 0, 2, 1)),
+                b2 = _mm256_permute4x64_pd(b, _MM_SHUFFLE(3, 1, 0, 2));
+  return _mm256_sub_pd(_mm256_mul_pd(a1, b2), _mm256_mul_pd(a2, b1));
+}
+
+/* fin_loads four fins at a time from the structure of arrays r->fin_soa: each lane does
+ * sim_aero_fin_force's operations with its branches as selects; the sums into f and mo stay
+ * in fin order. */
+AVX2 static inline void fin_loads_avx2(const sim_rigid *r, double rho, const double v[3],
+                                       const double w[3], double f[3], double mo[3]) {
+  const __m256d sgn = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0),
+                two = _mm256_set1_pd(2.0), three = _mm256_set1_pd(3.0);
+  const __m256d s2 = _mm256_set1_pd(r->fin_stall_s2), ids2 = _mm256_set1_pd(r->fin_stall_ids2),
+                hr = _mm256_set1_pd(0.5 * rho);
+  const __m256d v0 = _mm256_set1_pd(v[0]), v1 = _mm256_set1_pd(v[1]), v2 = _mm256_set1_pd(v[2]),
+                w0 = _mm256_set1_pd(w[0]), w1 = _mm256_set1_pd(w[1]), w2 = _mm256_set1_pd(w[2]);
+  for (int i0 = 0; i0 < r->n_fins; i0 += 4) {
+#define FIN(row) _mm256_loadu_pd(&r->fin_soa[row][i0])
+    __m256d vx = _mm256_sub_pd(_mm256_add_pd(v0, _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_RZ))),
+                               _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_RY)));
+    __m256d vn = _mm256_add_pd(_mm256_mul_pd(v1, FIN(SIM_RIGID_FIN_NY)),
+                               _mm256_mul_pd(v2, FIN(SIM_RIGID_FIN_NZ)));
+    vn = _mm256_add_pd(vn, _mm256_mul_pd(w0, FIN(SIM_RIGID_FIN_AN)));
+    vn = _mm256_add_pd(vn, _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_AN + 1)));
+    vn = _mm256_add_pd(vn, _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_AN + 2)));
+    /* sim_aero_fin_force */
+    const __m256d cna = FIN(SIM_RIGID_FIN_CNA);
+    const __m256d vv2 = _mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vn, vn)),
+                  n2 = _mm256_mul_pd(vn, vn), ax = _mm256_andnot_pd(sgn, vx);
+    const __m256d fx0 =
+        _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CD0), sgn), vx), ax);
+    const __m256d fn0 = _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CDC), sgn), vn),
+                                      _mm256_andnot_pd(sgn, vn));
+    const __m256d lift = _mm256_cmp_pd(n2, zero, _CMP_GT_OQ);
+    const __m256d st = _mm256_cmp_pd(n2, _mm256_mul_pd(s2, vv2), _CMP_GT_OQ);
+    const __m256d t = _mm256_mul_pd(_mm256_sub_pd(_mm256_div_pd(n2, vv2), s2), ids2);
+    const __m256d full = _mm256_and_pd(st, _mm256_cmp_pd(t, one, _CMP_GE_OQ));
+    const __m256d fade = _mm256_sub_pd(
+        one, _mm256_mul_pd(_mm256_mul_pd(t, t), _mm256_sub_pd(three, _mm256_mul_pd(two, t))));
+    const __m256d g = _mm256_blendv_pd(cna, _mm256_mul_pd(cna, fade), st);
+    const __m256d gn2 = _mm256_mul_pd(g, n2);
+    const __m256d di =
+        _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(FIN(SIM_RIGID_FIN_KDI), g), g), n2),
+                      _mm256_sqrt_pd(vv2));
+    const __m256d cs = _mm256_or_pd(_mm256_andnot_pd(sgn, gn2), _mm256_and_pd(sgn, vx));
+    const __m256d fxl = _mm256_add_pd(fx0, _mm256_sub_pd(cs, _mm256_mul_pd(di, vx)));
+    const __m256d fnl = _mm256_sub_pd(
+        fn0, _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(g, vn), ax), _mm256_mul_pd(di, vn)));
+    const __m256d on = _mm256_andnot_pd(full, lift),
+                  hs = _mm256_mul_pd(hr, FIN(SIM_RIGID_FIN_AREA));
+    const __m256d fx = _mm256_mul_pd(_mm256_blendv_pd(fx0, fxl, on), hs),
+                  fn = _mm256_mul_pd(_mm256_blendv_pd(fn0, fnl, on), hs);
+    /* the terms of f and mo, then their sums in fin order */
+    double tm[6][4];
+    _mm256_storeu_pd(tm[0], fx);
+    _mm256_storeu_pd(tm[1], _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NY)));
+    _mm256_storeu_pd(tm[2], _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NZ)));
+    for (int j = 0; j < 3; j++)
+      _mm256_storeu_pd(tm[3 + j], _mm256_add_pd(_mm256_mul_pd(fx, FIN(SIM_RIGID_FIN_AX + j)),
+                                                _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_AN + j))));
+#undef FIN
+    const int nl = r->n_fins - i0 < 4 ? r->n_fins - i0 : 4;
+    for (int l = 0; l < nl; l++) {
+      f[0] += tm[0][l];
+      f[1] += tm[1][l];
+      f[2] += tm[2][l];
+      mo[0] += tm[3][l];
+      mo[1] += tm[4][l];
+      mo[2] += tm[5][l];
+    }
+  }
+}
+
+/* sim_rigid_derivative of body i (no ballonet), its operations in the same order. */
+AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
+                                 const double *y, double *dydt) {
+  const int k = r->node;
+  const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
+  double rot[12], rt[12], rho, u[3];
+  /* sim_quat_to_matrix, with the transpose and |q|^2 kept */
+  const double qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+  const double qq = qw * qw + qx * qx + qy * qy + qz * qz, s = 2.0 / qq;
+  rt[0] = rot[0] = 1 - s * (qy * qy + qz * qz);
+  rt[3] = rot[1] = s * (qx * qy - qw * qz);
+  rt[6] = rot[2] = s * (qx * qz + qw * qy);
+  rt[1] = rot[3] = s * (qx * qy + qw * qz);
+  rt[4] = rot[4] = 1 - s * (qx * qx + qz * qz);
+  rt[7] = rot[5] = s * (qy * qz - qw * qx);
+  rt[2] = rot[6] = s * (qx * qz - qw * qy);
+  rt[5] = rot[7] = s * (qy * qz + qw * qx);
+  rt[8] = rot[8] = 1 - s * (qx * qx + qy * qy);
+  rot[9] = rot[10] = rot[11] = rt[9] = rt[10] = rt[11] = 0.0;
+  air_at_b(m, d, r, rot, &rho, u);
+  double *fi = d->force + 3 * k; /* lines and lumped line weight at O (inertial) */
+  const double lift = body_lift(m, d, r, i, rho), wt = r->mass * m->gravity;
+  /* weight and lift in body axes (the third row of R), fb = R^T fi + wb + lb, their moments */
+  const __m256d row2 = _mm256_loadu_pd(rot + 6);
+  const __m256d wb = _mm256_mul_pd(_mm256_set1_pd(-wt), row2),
+                lb = _mm256_mul_pd(_mm256_set1_pd(lift), row2);
+  __m256d fb = _mm256_add_pd(mat3p(rot, fi), _mm256_add_pd(wb, lb));
+  __m256d mb =
+      _mm256_add_pd(cross3(_mm256_loadu_pd(r->r_g), wb), cross3(_mm256_loadu_pd(r->r_b), lb));
+  for (int a = 0; a < r->n_attach; a++) { /* line forces at the attachment points */
+    const __m256d fk = mat3p(rot, d->force + 3 * (r->attach_node0 + a));
+    fb = _mm256_add_pd(fb, fk);
+    mb = _mm256_add_pd(mb, cross3(_mm256_loadu_pd(r->attach_r[a]), fk));
+  }
+  if (r->aero_on && r->harness_cda > 0.0) { /* unmodelled harness: drag at O, air at O */
+    double ro[3], c = harness_drag(d, r, ro);
+    fb = _mm256_add_pd(fb, _mm256_mul_pd(_mm256_set1_pd(c), mat3p(rot, ro)));
+  }
+  if (r->aero_on) {
+    double rel[3] = {vo[0] - u[0], vo[1] - u[1], vo[2] - u[2]}, vb[4], fa[3], ma[3];
+    _mm256_storeu_pd(vb, mat3p(rot, rel));
+    if (!hull_loads(r, rho, vb, w, fa, ma)) fin_loads_avx2(r, rho, vb, w, fa, ma);
+    fb = _mm256_add_pd(fb, ld3(fa));
+    mb = _mm256_add_pd(mb, ld3(ma));
+  }
+  /* the total force at O, inertial, for the statics' residual */
+  st3(fi, mat3v(rt, fb));
+  st3(d->rigid_moment + 3 * i, mat3v(rt, mb));
+  /* velocity terms, the inverse mass matrix (sim_rigid_derivative) */
+  const double *cache = fresh_cache(d, r, i);
+  const __m256d wv = ld3(w);
+  __m256d rf, rm;
+  if (r->n_attach) {
+    const double *s1 = cache + 37 + SIM_RIGID_MAX_ATTACH;
+    const __m256d wwr = cross3(wv, cross3(wv, ld3(s1)));
+    rf = _mm256_sub_pd(fb, wwr);
+    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(cache + SIM_RIGID_IO_T, w)));
+  } else {
+    const __m256d wwr = cross3(wv, cross3(wv, _mm256_loadu_pd(r->r_g)));
+    rf = _mm256_sub_pd(fb, _mm256_mul_pd(_mm256_set1_pd(r->mass), wwr));
+    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(r->i_o_t, w)));
+  }
+  /* b6 = M^-1 rhs, column by column: b6[0..3] in lo, b6[4..5] in hi */
+  const double *mt = cache + SIM_RIGID_MINV_T;
+  __m256d lo = _mm256_setzero_pd();
+  __m128d hi = _mm_setzero_pd();
+  for (int c = 0; c < 6; c++) {
+    const __m256d b = _mm256_permute4x64_pd(c < 3 ? rf : rm, 0x55 * (c % 3));
+    const __m256d pl = _mm256_mul_pd(_mm256_loadu_pd(mt + 6 * c), b);
+    const __m128d ph = _mm_mul_pd(_mm_loadu_pd(mt + 6 * c + 4), _mm256_castpd256_pd128(b));
+    lo = c ? _mm256_add_pd(lo, pl) : pl;
+    hi = c ? _mm_add_pd(hi, ph) : ph;
+  }
+  /* body_rates_out: the node's acceleration R a, q_dot, omega_dot */
+  st3(dydt + 3 * m->n_free + 3 * k, mat3v(rt, lo));
+  const __m256d qv = _mm256_loadu_pd(q);
+  const __m256d pa = _mm256_mul_pd(_mm256_permute4x64_pd(qv, _MM_SHUFFLE(0, 0, 0, 1)),
+                                   _mm256_permute4x64_pd(wv, _MM_SHUFFLE(2, 1, 0, 0)));
+  const __m256d pb = _mm256_mul_pd(_mm256_permute4x64_pd(qv, _MM_SHUFFLE(1, 3, 2, 2)),
+                                   _mm256_permute4x64_pd(wv, _MM_SHUFFLE(1, 0, 2, 1)));
+  const __m256d pc = _mm256_mul_pd(_mm256_permute4x64_pd(qv, _MM_SHUFFLE(2, 1, 3, 3)),
+                                   _mm256_permute4x64_pd(wv, _MM_SHUFFLE(0, 2, 1, 2)));
+  const __m256d sum = _mm256_add_pd(_mm256_add_pd(pa, pb),
+                                    _mm256_xor_pd(pc, _mm256_setr_pd(0.0, -0.0, -0.0, -0.0)));
+  const double g = QUAT_GAIN * (1.0 - qq);
+  double *dq = dydt + r->y0;
+  _mm256_storeu_pd(dq, _mm256_add_pd(_mm256_mul_pd(_mm256_setr_pd(-0.5, 0.5, 0.5, 0.5), sum),
+                                     _mm256_mul_pd(_mm256_set1_pd(g), qv)));
+  _mm_storeh_pd(dq + 4, _mm256_extractf128_pd(lo, 1));
+  _mm_storeu_pd(dq + 5, hi);
+}
+#undef AVX2
+#endif
 
 void sim_rigid_outputs(const sim_model *m, sim_data *d) {
   for (int i = 0; i < m->n_rigid; i++) {

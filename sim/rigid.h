@@ -164,6 +164,23 @@ typedef struct sim_rigid_def {
 
 #define SIM_RIGID_NOUT 6 /* per-body outputs: psi theta phi alpha beta airspeed */
 
+/* Rows of sim_rigid.fin_soa: one constant of every fin per row (the AVX2 kernel evaluates four
+ * fins at once; sim/rigid.c). */
+enum {
+  SIM_RIGID_FIN_RY,                          /* fin_r[i][1]: centre of pressure - O, body y (m) */
+  SIM_RIGID_FIN_RZ,                          /* fin_r[i][2]: body z (m) */
+  SIM_RIGID_FIN_NY,                          /* fin_n[i][1]: unit normal, body y (-) */
+  SIM_RIGID_FIN_NZ,                          /* fin_n[i][2]: body z (-) */
+  SIM_RIGID_FIN_AX,                          /* fin_m[i][0..2]: fin_r x e_x, three rows x y z (m) */
+  SIM_RIGID_FIN_AN = SIM_RIGID_FIN_AX + 3,   /* fin_m[i][3..5]: fin_r x fin_n, three rows (m) */
+  SIM_RIGID_FIN_AREA = SIM_RIGID_FIN_AN + 3, /* fin_area (m^2) */
+  SIM_RIGID_FIN_CNA,                         /* fin_cna (1/rad) */
+  SIM_RIGID_FIN_CDC,                         /* fin_cdc (-) */
+  SIM_RIGID_FIN_CD0,                         /* fin_cd0 (-) */
+  SIM_RIGID_FIN_KDI,                         /* fin_kdi (-) */
+  SIM_RIGID_FIN_SOA
+};
+
 /* Compiled body. */
 typedef struct sim_rigid {
   int point, node;   /* its point and node (the attachment point O) */
@@ -196,12 +213,16 @@ typedef struct sim_rigid {
   double fin_cdc[SIM_AERO_MAX_FINS];  /* eta_f (Cd_c)_f (-) */
   double fin_cd0[SIM_AERO_MAX_FINS];  /* CD0 on the planform (-) */
   double fin_kdi[SIM_AERO_MAX_FINS];  /* 1 / (pi A e): induced drag factor (-) */
-  double fin_stall_s2;                /* sin^2 of the fins' stall incidence (-) */
-  double fin_stall_ids2;              /* 1 / (sin^2(end of the fade) - sin^2 stall) (-) */
-  double q0[4];                       /* initial quaternion */
-  int use_table;                      /* 1: `table` replaces the hull and fin estimate */
-  sim_coef_table table;               /* the copied table (when use_table) */
-  int n_attach;                       /* attachment points (slaved nodes), 0: none */
+  double fin_soa[SIM_RIGID_FIN_SOA][SIM_AERO_MAX_FINS]; /* the fins' constants again as structure
+                                      of arrays for the AVX2 kernel, row SIM_RIGID_FIN_RY... (units
+                                      there), fin i in column i, 0 past n_fins */
+  double i_o_t[12];      /* i_o transposed (column j at 3 j), then 0 (kg m^2) */
+  double fin_stall_s2;   /* sin^2 of the fins' stall incidence (-) */
+  double fin_stall_ids2; /* 1 / (sin^2(end of the fade) - sin^2 stall) (-) */
+  double q0[4];          /* initial quaternion */
+  int use_table;         /* 1: `table` replaces the hull and fin estimate */
+  sim_coef_table table;  /* the copied table (when use_table) */
+  int n_attach;          /* attachment points (slaved nodes), 0: none */
   int attach_node0; /* node of attachment 0; attachment k is node attach_node0 + k (slaved nodes
                        are numbered after the fixed nodes, sim/system.h) */
   double attach_r[SIM_RIGID_MAX_ATTACH][3]; /* attachment k - O, body (m) */
@@ -237,8 +258,12 @@ typedef struct sim_rigid {
  *   [45, 48)  first moment about O of real mass and attachment masses, m r_G + sum m_k r_k
  *             (kg m, body)
  *   [48, 57)  their inertia about O, I_O + sum m_k (|r_k|^2 I - r_k r_k^T) (kg m^2, body)
- * Entries past [36] are used by bodies with attachment points only. */
-#define SIM_RIGID_CACHE (37 + SIM_RIGID_MAX_ATTACH + 12)
+ *   [57, 93)  the inverse of [0, 36) transposed (column c at 57 + 6 c), for the AVX2 kernel
+ *   [93, 105) the inertia [48, 57) transposed (column j at 93 + 3 j), then 0 (kg m^2)
+ * [45, 57) and [93, 105) are used by bodies with attachment points only. */
+#define SIM_RIGID_CACHE  (37 + SIM_RIGID_MAX_ATTACH + 12 + 36 + 12)
+#define SIM_RIGID_MINV_T (37 + SIM_RIGID_MAX_ATTACH + 12) /* offset of the transposed inverse */
+#define SIM_RIGID_IO_T   (SIM_RIGID_MINV_T + 36)          /* offset of the transposed inertia */
 /* Per-run cache of body i's ballonet at d->bal_minv + SIM_BALLONET_CACHE i: the inverse of its
  * coupled 7x7 mass matrix (49), the line masses at O and at its attachment points it was
  * computed for (NAN: not yet). */

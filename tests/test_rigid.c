@@ -4,6 +4,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cjson/cJSON.h>
+
+#include "api/scenario.h"
 #include "sim/consts.h"
 #include "sim/integrate.h"
 #include "sim/rigid.h"
@@ -918,6 +921,93 @@ static void test_induced_drag_blow_by(void **state) {
   }
 }
 
+/* One model: sim_derivative with the AVX2 body kernel against the scalar code at random
+ * states (any attitude, |q| off 1, rates, body velocities that put the fins in attached,
+ * stalled and reversed flow): derivatives, the force at O and the moment, bit for bit. */
+static void kernel_matches_scalar(const char *what, const sim_system_def *def) {
+  sim_model *m;
+  sim_data *d;
+  support_build(def, &m, &d);
+  if (!sim_model_set_simd(m, 1)) {
+    print_message("%s: no AVX2 on this CPU: the scalar body code only\n", what);
+    support_release(m, d);
+    return;
+  }
+  const int n = m->n_state;
+  double *y = malloc(sizeof(double) * (size_t)n), *kv = malloc(sizeof(double) * (size_t)n),
+         *ks = malloc(sizeof(double) * (size_t)n);
+  double *fv = malloc(sizeof(double) * 3 * (size_t)m->n_nodes);
+  double mv[3 * 4];
+  assert_true(y && kv && ks && fv && m->n_rigid >= 1 && m->n_rigid <= 4);
+  srand(15);
+  for (int it = 0; it < 400; it++) {
+    memcpy(y, d->y, sizeof(double) * (size_t)n);
+    for (int i = 0; i < m->n_rigid; i++) {
+      const sim_rigid *r = &m->rigids[i];
+      double *q = y + r->y0, nq = 0.0;
+      for (int j = 0; j < 4; j++) {
+        q[j] = 2.0 * rand() / RAND_MAX - 1.0;
+        nq += q[j] * q[j];
+      }
+      double sc = (0.95 + 0.1 * rand() / RAND_MAX) / sqrt(nq); /* |q| within 5% of 1 */
+      for (int j = 0; j < 4; j++)
+        q[j] *= sc;
+      for (int j = 0; j < 3; j++) {
+        q[4 + j] = (it % 4 ? 0.5 : 0.0) * (2.0 * rand() / RAND_MAX - 1.0);           /* rad/s */
+        y[3 * m->n_free + 3 * r->node + j] = 15.0 * (2.0 * rand() / RAND_MAX - 1.0); /* m/s */
+      }
+    }
+    if (it % 50 == 7) /* no motion relative to the air at all: the degenerate branches */
+      for (int i = 0; i < m->n_rigid; i++) {
+        const sim_rigid *r = &m->rigids[i];
+        for (int j = 0; j < 3; j++)
+          y[r->y0 + 4 + j] = y[3 * m->n_free + 3 * r->node + j] = 0.0;
+      }
+    sim_model_set_simd(m, 1);
+    sim_derivative(m, d, 0.0, y, kv);
+    memcpy(fv, d->force, sizeof(double) * 3 * (size_t)m->n_nodes);
+    memcpy(mv, d->rigid_moment, sizeof(double) * 3 * (size_t)m->n_rigid);
+    sim_model_set_simd(m, 0);
+    sim_derivative(m, d, 0.0, y, ks);
+    for (int j = 0; j < n; j++)
+      if (memcmp(kv + j, ks + j, sizeof(double))) {
+        print_message("%s state %d: dydt[%d] %.17g (AVX2) vs %.17g (scalar)\n", what, it, j, kv[j],
+                      ks[j]);
+        fail();
+      }
+    assert_memory_equal(fv, d->force, sizeof(double) * 3 * (size_t)m->n_nodes);
+    assert_memory_equal(mv, d->rigid_moment, sizeof(double) * 3 * (size_t)m->n_rigid);
+  }
+  print_message("%s: 400 random states, AVX2 body kernel = scalar bit for bit\n", what);
+  free(y);
+  free(kv);
+  free(ks);
+  free(fv);
+  support_release(m, d);
+}
+
+/* The AVX2 body kernel (m->simd) against the scalar code: the LAR streamlined body (hull and
+ * three fins), its coefficient table, and the examples with attachment points, a harness drag,
+ * a lifting gas and four fins. */
+static void test_avx2_kernel_bit_identical(void **state) {
+  (void)state;
+  sim_system_def def;
+  tm_lar_streamlined(&def, 6.0);
+  kernel_matches_scalar("LAR streamlined", &def);
+  tm_free(&def);
+  static const char *const ex[] = {"lar-streamlined-table", "tcom365-harness", "drao-flight1",
+                                   "tcom365-break", "tcom365-thunderstorm"};
+  for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
+    char path[96];
+    snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
+    cJSON *doc = support_load_json(path);
+    api_scenario *sc = support_parse_doc(doc);
+    kernel_matches_scalar(ex[i], &sc->system);
+    api_scenario_free(sc);
+    cJSON_Delete(doc);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lamb_fineness_2_and_4),
@@ -935,6 +1025,7 @@ int main(void) {
       cmocka_unit_test(test_wind_reversal_360),
       cmocka_unit_test(test_single_fin_matches_polar),
       cmocka_unit_test(test_induced_drag_blow_by),
+      cmocka_unit_test(test_avx2_kernel_bit_identical),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
