@@ -208,7 +208,8 @@ typedef struct sim_model {
   sim_gust *gust;       /* turbulence, gusts, series added to the mean wind (sim/gust.h),
                            its own allocation owned by the model; NULL when none */
   int simd;             /* element kernel: 1 AVX2, 4 elements at a time; 0 scalar (sim/line.h;
-                           chosen by sim_model_create from the CPU, sim_model_set_simd) */
+                           chosen by sim_model_create from the CPU, sim_model_set_simd); the
+                           rigid bodies' kernel too (sim/rigid.c, bit-identical either way) */
   double dt_stable;     /* estimated largest stable RK4 step (s) */
   int stiffest_element; /* element that sets dt_stable */
   /* breaks (sim/break.h) */

@@ -896,109 +896,112 @@ static inline double *fresh_cache(const sim_data *d, const sim_rigid *r, int i) 
   return minv;
 }
 
+/* sim_rigid_derivative of body i, the scalar code. */
+static void derivative_one(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
+                           const double *y, double *dydt) {
+  const int k = r->node;
+  const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
+  double rot[9], rho, u[3];
+  body_air(m, d, r, q, rot, &rho, u);
+  double *fi = d->force + 3 * k; /* lines and lumped line weight at O (inertial) */
+  double lift = body_lift(m, d, r, i, rho);
+  double wt = r->mass * m->gravity;
+  /* weight and lift in body axes: R^T e_Z is the third row of R */
+  double wb[3] = {-wt * rot[6], -wt * rot[7], -wt * rot[8]};
+  double lb[3] = {lift * rot[6], lift * rot[7], lift * rot[8]}, t[3];
+  double fb[3], mb[3];
+  mul_t(rot, fi, fb);
+  sim_vec3_cross(r->r_g, wb, mb);
+  sim_vec3_cross(r->r_b, lb, t);
+  for (int j = 0; j < 3; j++) {
+    fb[j] += wb[j] + lb[j];
+    mb[j] += t[j];
+  }
+  /* the line forces gathered at the attachment nodes: a force at O and its moment */
+  for (int a = 0; a < r->n_attach; a++) {
+    double fk[3], mk[3];
+    mul_t(rot, d->force + 3 * (r->attach_node0 + a), fk);
+    sim_vec3_cross(r->attach_r[a], fk, mk);
+    for (int j = 0; j < 3; j++) {
+      fb[j] += fk[j];
+      mb[j] += mk[j];
+    }
+  }
+  if (r->aero_on && r->harness_cda > 0.0) { /* unmodelled harness: drag at O, air at O */
+    double ro[3], hb[3], c = harness_drag(d, r, ro);
+    mul_t(rot, ro, hb);
+    for (int j = 0; j < 3; j++)
+      fb[j] += c * hb[j];
+  }
+  if (r->aero_on) {
+    double rel[3] = {vo[0] - u[0], vo[1] - u[1], vo[2] - u[2]}, vb[3], fa[3], ma[3];
+    mul_t(rot, rel, vb);
+    sim_rigid_air_loads(r, rho, vb, w, fa, ma);
+    for (int j = 0; j < 3; j++) {
+      fb[j] += fa[j];
+      mb[j] += ma[j];
+    }
+  }
+  if (r->bal_on) { /* the ballonet's weight at its displaced centroid (sim/ballonet.h) */
+    const double s = y[r->bal_y], gm = r->bal_m * m->gravity;
+    mb[1] += s * gm * rot[8]; /* (s e_x) x (m_s g_b), g_b = -g R^T e_Z */
+    mb[2] -= s * gm * rot[7];
+  }
+  /* the total force at O, inertial, for the statics' residual */
+  mul(rot, fb, fi);
+  mul(rot, mb, d->rigid_moment + 3 * i);
+  if (r->bal_on) {
+    double b6[6];
+    ballonet_accel(m, d, r, i, y, w, rot, fb, mb, b6, dydt + r->bal_y);
+    body_rates_out(m, r, q, w, rot, b6, dydt);
+    return;
+  }
+  /* velocity terms of the real mass (and of the masses at the attachment points):
+     m w x (w x r_G), w x (I_O w); the inverse mass matrix, cached until a lumped line mass
+     on the body changes (winches) */
+  double wr[3], wwr[3], iw[3], wiw[3], b6[6], rhs[6];
+  const double *minv = fresh_cache(d, r, i);
+  if (r->n_attach) {
+    const double *s1 = minv + 37 + SIM_RIGID_MAX_ATTACH, *io = s1 + 3;
+    sim_vec3_cross(w, s1, wr);
+    sim_vec3_cross(w, wr, wwr);
+    mul(io, w, iw);
+    sim_vec3_cross(w, iw, wiw);
+    for (int j = 0; j < 3; j++) {
+      rhs[j] = fb[j] - wwr[j];
+      rhs[3 + j] = mb[j] - wiw[j];
+    }
+  } else {
+    sim_vec3_cross(w, r->r_g, wr);
+    sim_vec3_cross(w, wr, wwr);
+    mul(r->i_o, w, iw);
+    sim_vec3_cross(w, iw, wiw);
+    for (int j = 0; j < 3; j++) {
+      rhs[j] = fb[j] - r->mass * wwr[j];
+      rhs[3 + j] = mb[j] - wiw[j];
+    }
+  }
+  for (int j = 0; j < 6; j++) {
+    const double *mr = minv + 6 * j;
+    b6[j] = mr[0] * rhs[0] + mr[1] * rhs[1] + mr[2] * rhs[2] + mr[3] * rhs[3] + mr[4] * rhs[4] +
+            mr[5] * rhs[5];
+  }
+  body_rates_out(m, r, q, w, rot, b6, dydt);
+}
+
 #if SIM_RIGID_AVX2
-static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
-                            const double *y, double *dydt);
+static void derivative_avx2(const sim_model *m, sim_data *d, const double *y, double *dydt);
 #endif
 
 void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, double *dydt) {
-  for (int i = 0; i < m->n_rigid; i++) {
-    const sim_rigid *r = &m->rigids[i];
 #if SIM_RIGID_AVX2
-    if (m->simd && !r->bal_on) { /* the same operations four at a time (bit-identical) */
-      derivative_avx2(m, d, r, i, y, dydt);
-      continue;
-    }
-#endif
-    const int k = r->node;
-    const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
-    double rot[9], rho, u[3];
-    body_air(m, d, r, q, rot, &rho, u);
-    double *fi = d->force + 3 * k; /* lines and lumped line weight at O (inertial) */
-    double lift = body_lift(m, d, r, i, rho);
-    double wt = r->mass * m->gravity;
-    /* weight and lift in body axes: R^T e_Z is the third row of R */
-    double wb[3] = {-wt * rot[6], -wt * rot[7], -wt * rot[8]};
-    double lb[3] = {lift * rot[6], lift * rot[7], lift * rot[8]}, t[3];
-    double fb[3], mb[3];
-    mul_t(rot, fi, fb);
-    sim_vec3_cross(r->r_g, wb, mb);
-    sim_vec3_cross(r->r_b, lb, t);
-    for (int j = 0; j < 3; j++) {
-      fb[j] += wb[j] + lb[j];
-      mb[j] += t[j];
-    }
-    /* the line forces gathered at the attachment nodes: a force at O and its moment */
-    for (int a = 0; a < r->n_attach; a++) {
-      double fk[3], mk[3];
-      mul_t(rot, d->force + 3 * (r->attach_node0 + a), fk);
-      sim_vec3_cross(r->attach_r[a], fk, mk);
-      for (int j = 0; j < 3; j++) {
-        fb[j] += fk[j];
-        mb[j] += mk[j];
-      }
-    }
-    if (r->aero_on && r->harness_cda > 0.0) { /* unmodelled harness: drag at O, air at O */
-      double ro[3], hb[3], c = harness_drag(d, r, ro);
-      mul_t(rot, ro, hb);
-      for (int j = 0; j < 3; j++)
-        fb[j] += c * hb[j];
-    }
-    if (r->aero_on) {
-      double rel[3] = {vo[0] - u[0], vo[1] - u[1], vo[2] - u[2]}, vb[3], fa[3], ma[3];
-      mul_t(rot, rel, vb);
-      sim_rigid_air_loads(r, rho, vb, w, fa, ma);
-      for (int j = 0; j < 3; j++) {
-        fb[j] += fa[j];
-        mb[j] += ma[j];
-      }
-    }
-    if (r->bal_on) { /* the ballonet's weight at its displaced centroid (sim/ballonet.h) */
-      const double s = y[r->bal_y], gm = r->bal_m * m->gravity;
-      mb[1] += s * gm * rot[8]; /* (s e_x) x (m_s g_b), g_b = -g R^T e_Z */
-      mb[2] -= s * gm * rot[7];
-    }
-    /* the total force at O, inertial, for the statics' residual */
-    mul(rot, fb, fi);
-    mul(rot, mb, d->rigid_moment + 3 * i);
-    if (r->bal_on) {
-      double b6[6];
-      ballonet_accel(m, d, r, i, y, w, rot, fb, mb, b6, dydt + r->bal_y);
-      body_rates_out(m, r, q, w, rot, b6, dydt);
-      continue;
-    }
-    /* velocity terms of the real mass (and of the masses at the attachment points):
-       m w x (w x r_G), w x (I_O w); the inverse mass matrix, cached until a lumped line mass
-       on the body changes (winches) */
-    double wr[3], wwr[3], iw[3], wiw[3], b6[6], rhs[6];
-    const double *minv = fresh_cache(d, r, i);
-    if (r->n_attach) {
-      const double *s1 = minv + 37 + SIM_RIGID_MAX_ATTACH, *io = s1 + 3;
-      sim_vec3_cross(w, s1, wr);
-      sim_vec3_cross(w, wr, wwr);
-      mul(io, w, iw);
-      sim_vec3_cross(w, iw, wiw);
-      for (int j = 0; j < 3; j++) {
-        rhs[j] = fb[j] - wwr[j];
-        rhs[3 + j] = mb[j] - wiw[j];
-      }
-    } else {
-      sim_vec3_cross(w, r->r_g, wr);
-      sim_vec3_cross(w, wr, wwr);
-      mul(r->i_o, w, iw);
-      sim_vec3_cross(w, iw, wiw);
-      for (int j = 0; j < 3; j++) {
-        rhs[j] = fb[j] - r->mass * wwr[j];
-        rhs[3 + j] = mb[j] - wiw[j];
-      }
-    }
-    for (int j = 0; j < 6; j++) {
-      const double *mr = minv + 6 * j;
-      b6[j] = mr[0] * rhs[0] + mr[1] * rhs[1] + mr[2] * rhs[2] + mr[3] * rhs[3] + mr[4] * rhs[4] +
-              mr[5] * rhs[5];
-    }
-    body_rates_out(m, r, q, w, rot, b6, dydt);
+  if (m->simd) { /* the same operations, several at a time (bit-identical) */
+    derivative_avx2(m, d, y, dydt);
+    return;
   }
+#endif
+  for (int i = 0; i < m->n_rigid; i++)
+    derivative_one(m, d, &m->rigids[i], i, y, dydt);
 }
 
 #if SIM_RIGID_AVX2
@@ -1043,77 +1046,147 @@ AVX2 static inline __m256d cross3(__m256d a, __m256d b) {
   return _mm256_sub_pd(_mm256_mul_pd(a1, b2), _mm256_mul_pd(a2, b1));
 }
 
-/* fin_loads four fins at a time from the structure of arrays r->fin_soa: each lane does
- * sim_aero_fin_force's operations with its branches as selects; the sums into f and mo stay
- * in fin order. */
-AVX2 static inline void fin_loads_avx2(const sim_rigid *r, double rho, const double v[3],
-                                       const double w[3], double f[3], double mo[3]) {
-  const __m256d sgn = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0),
-                two = _mm256_set1_pd(2.0), three = _mm256_set1_pd(3.0);
-  const __m256d s2 = _mm256_set1_pd(r->fin_stall_s2), ids2 = _mm256_set1_pd(r->fin_stall_ids2),
-                hr = _mm256_set1_pd(0.5 * rho);
-  const __m256d v0 = _mm256_set1_pd(v[0]), v1 = _mm256_set1_pd(v[1]), v2 = _mm256_set1_pd(v[2]),
-                w0 = _mm256_set1_pd(w[0]), w1 = _mm256_set1_pd(w[1]), w2 = _mm256_set1_pd(w[2]);
-  for (int i0 = 0; i0 < r->n_fins; i0 += 4) {
+/* fin_loads of fins i0..i0+3 (those below n_fins) from the structure of arrays r->fin_soa:
+ * each lane does sim_aero_fin_force's operations with its branches as selects; the sums go
+ * into acc = (f0, f1, f2, mo0) and acc2 = (mo1, mo2) in fin order. */
+AVX2 static inline void fin_group_avx2(const sim_rigid *r, int i0, double rho, const double v[3],
+                                       const double w[3], __m256d *acc, __m128d *acc2) {
+  const __m256d sgn = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0);
+  const __m256d w1 = _mm256_broadcast_sd(w + 1), w2 = _mm256_broadcast_sd(w + 2);
 #define FIN(row) _mm256_loadu_pd(&r->fin_soa[row][i0])
-    __m256d vx = _mm256_sub_pd(_mm256_add_pd(v0, _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_RZ))),
-                               _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_RY)));
-    __m256d vn = _mm256_add_pd(_mm256_mul_pd(v1, FIN(SIM_RIGID_FIN_NY)),
-                               _mm256_mul_pd(v2, FIN(SIM_RIGID_FIN_NZ)));
-    vn = _mm256_add_pd(vn, _mm256_mul_pd(w0, FIN(SIM_RIGID_FIN_AN)));
-    vn = _mm256_add_pd(vn, _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_AN + 1)));
-    vn = _mm256_add_pd(vn, _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_AN + 2)));
-    /* sim_aero_fin_force */
-    const __m256d cna = FIN(SIM_RIGID_FIN_CNA);
-    const __m256d vv2 = _mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vn, vn)),
-                  n2 = _mm256_mul_pd(vn, vn), ax = _mm256_andnot_pd(sgn, vx);
-    const __m256d fx0 =
-        _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CD0), sgn), vx), ax);
-    const __m256d fn0 = _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CDC), sgn), vn),
-                                      _mm256_andnot_pd(sgn, vn));
-    const __m256d lift = _mm256_cmp_pd(n2, zero, _CMP_GT_OQ);
-    const __m256d st = _mm256_cmp_pd(n2, _mm256_mul_pd(s2, vv2), _CMP_GT_OQ);
-    const __m256d t = _mm256_mul_pd(_mm256_sub_pd(_mm256_div_pd(n2, vv2), s2), ids2);
-    const __m256d full = _mm256_and_pd(st, _mm256_cmp_pd(t, one, _CMP_GE_OQ));
-    const __m256d fade = _mm256_sub_pd(
-        one, _mm256_mul_pd(_mm256_mul_pd(t, t), _mm256_sub_pd(three, _mm256_mul_pd(two, t))));
-    const __m256d g = _mm256_blendv_pd(cna, _mm256_mul_pd(cna, fade), st);
-    const __m256d gn2 = _mm256_mul_pd(g, n2);
-    const __m256d di =
-        _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(FIN(SIM_RIGID_FIN_KDI), g), g), n2),
-                      _mm256_sqrt_pd(vv2));
-    const __m256d cs = _mm256_or_pd(_mm256_andnot_pd(sgn, gn2), _mm256_and_pd(sgn, vx));
-    const __m256d fxl = _mm256_add_pd(fx0, _mm256_sub_pd(cs, _mm256_mul_pd(di, vx)));
-    const __m256d fnl = _mm256_sub_pd(
-        fn0, _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(g, vn), ax), _mm256_mul_pd(di, vn)));
-    const __m256d on = _mm256_andnot_pd(full, lift),
-                  hs = _mm256_mul_pd(hr, FIN(SIM_RIGID_FIN_AREA));
-    const __m256d fx = _mm256_mul_pd(_mm256_blendv_pd(fx0, fxl, on), hs),
-                  fn = _mm256_mul_pd(_mm256_blendv_pd(fn0, fnl, on), hs);
-    /* the terms of f and mo, then their sums in fin order */
-    double tm[6][4];
-    _mm256_storeu_pd(tm[0], fx);
-    _mm256_storeu_pd(tm[1], _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NY)));
-    _mm256_storeu_pd(tm[2], _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NZ)));
-    for (int j = 0; j < 3; j++)
-      _mm256_storeu_pd(tm[3 + j], _mm256_add_pd(_mm256_mul_pd(fx, FIN(SIM_RIGID_FIN_AX + j)),
-                                                _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_AN + j))));
+  const __m256d vx =
+      _mm256_sub_pd(_mm256_add_pd(_mm256_broadcast_sd(v), _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_RZ))),
+                    _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_RY)));
+  __m256d vn = _mm256_add_pd(_mm256_mul_pd(_mm256_broadcast_sd(v + 1), FIN(SIM_RIGID_FIN_NY)),
+                             _mm256_mul_pd(_mm256_broadcast_sd(v + 2), FIN(SIM_RIGID_FIN_NZ)));
+  vn = _mm256_add_pd(vn, _mm256_mul_pd(_mm256_broadcast_sd(w), FIN(SIM_RIGID_FIN_AN)));
+  vn = _mm256_add_pd(vn, _mm256_mul_pd(w1, FIN(SIM_RIGID_FIN_AN + 1)));
+  vn = _mm256_add_pd(vn, _mm256_mul_pd(w2, FIN(SIM_RIGID_FIN_AN + 2)));
+  /* sim_aero_fin_force (2 t = t + t exactly) */
+  const __m256d cna = FIN(SIM_RIGID_FIN_CNA), s2 = _mm256_broadcast_sd(&r->fin_stall_s2);
+  const __m256d vv2 = _mm256_add_pd(_mm256_mul_pd(vx, vx), _mm256_mul_pd(vn, vn)),
+                n2 = _mm256_mul_pd(vn, vn), ax = _mm256_andnot_pd(sgn, vx);
+  const __m256d fx0 =
+      _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CD0), sgn), vx), ax);
+  const __m256d fn0 = _mm256_mul_pd(_mm256_mul_pd(_mm256_xor_pd(FIN(SIM_RIGID_FIN_CDC), sgn), vn),
+                                    _mm256_andnot_pd(sgn, vn));
+  const __m256d lift = _mm256_cmp_pd(n2, _mm256_setzero_pd(), _CMP_GT_OQ);
+  const __m256d st = _mm256_cmp_pd(n2, _mm256_mul_pd(s2, vv2), _CMP_GT_OQ);
+  const __m256d t = _mm256_mul_pd(_mm256_sub_pd(_mm256_div_pd(n2, vv2), s2),
+                                  _mm256_broadcast_sd(&r->fin_stall_ids2));
+  const __m256d full = _mm256_and_pd(st, _mm256_cmp_pd(t, one, _CMP_GE_OQ));
+  const __m256d fade =
+      _mm256_sub_pd(one, _mm256_mul_pd(_mm256_mul_pd(t, t),
+                                       _mm256_sub_pd(_mm256_set1_pd(3.0), _mm256_add_pd(t, t))));
+  const __m256d g = _mm256_blendv_pd(cna, _mm256_mul_pd(cna, fade), st);
+  const __m256d gn2 = _mm256_mul_pd(g, n2);
+  const __m256d di =
+      _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(FIN(SIM_RIGID_FIN_KDI), g), g), n2),
+                    _mm256_sqrt_pd(vv2));
+  const __m256d cs = _mm256_or_pd(_mm256_andnot_pd(sgn, gn2), _mm256_and_pd(sgn, vx));
+  const __m256d fxl = _mm256_add_pd(fx0, _mm256_sub_pd(cs, _mm256_mul_pd(di, vx)));
+  const __m256d fnl = _mm256_sub_pd(
+      fn0, _mm256_add_pd(_mm256_mul_pd(_mm256_mul_pd(g, vn), ax), _mm256_mul_pd(di, vn)));
+  const __m256d on = _mm256_andnot_pd(full, lift),
+                hs = _mm256_mul_pd(_mm256_set1_pd(0.5 * rho), FIN(SIM_RIGID_FIN_AREA));
+  const __m256d fx = _mm256_mul_pd(_mm256_blendv_pd(fx0, fxl, on), hs),
+                fn = _mm256_mul_pd(_mm256_blendv_pd(fn0, fnl, on), hs);
+  /* the terms of f and mo (lane = fin), transposed to one (f, mo) column per fin, then summed
+     in fin order */
+  const __m256d t1 = _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NY)),
+                t2 = _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_NZ));
+  __m256d tm[3];
+  for (int j = 0; j < 3; j++)
+    tm[j] = _mm256_add_pd(_mm256_mul_pd(fx, FIN(SIM_RIGID_FIN_AX + j)),
+                          _mm256_mul_pd(fn, FIN(SIM_RIGID_FIN_AN + j)));
 #undef FIN
-    const int nl = r->n_fins - i0 < 4 ? r->n_fins - i0 : 4;
-    for (int l = 0; l < nl; l++) {
-      f[0] += tm[0][l];
-      f[1] += tm[1][l];
-      f[2] += tm[2][l];
-      mo[0] += tm[3][l];
-      mo[1] += tm[4][l];
-      mo[2] += tm[5][l];
-    }
+  const __m256d u0 = _mm256_unpacklo_pd(fx, t1), u1 = _mm256_unpackhi_pd(fx, t1),
+                u2 = _mm256_unpacklo_pd(t2, tm[0]), u3 = _mm256_unpackhi_pd(t2, tm[0]);
+  const __m256d p0 = _mm256_unpacklo_pd(tm[1], tm[2]), p1 = _mm256_unpackhi_pd(tm[1], tm[2]);
+  const int nl = r->n_fins - i0;
+  __m256d a = _mm256_add_pd(*acc, _mm256_permute2f128_pd(u0, u2, 0x20));
+  __m128d a2 = _mm_add_pd(*acc2, _mm256_castpd256_pd128(p0));
+  if (nl > 1) {
+    a = _mm256_add_pd(a, _mm256_permute2f128_pd(u1, u3, 0x20));
+    a2 = _mm_add_pd(a2, _mm256_castpd256_pd128(p1));
   }
+  if (nl > 2) {
+    a = _mm256_add_pd(a, _mm256_permute2f128_pd(u0, u2, 0x31));
+    a2 = _mm_add_pd(a2, _mm256_extractf128_pd(p0, 1));
+  }
+  if (nl > 3) {
+    a = _mm256_add_pd(a, _mm256_permute2f128_pd(u1, u3, 0x31));
+    a2 = _mm_add_pd(a2, _mm256_extractf128_pd(p1, 1));
+  }
+  *acc = a;
+  *acc2 = a2;
 }
 
-/* sim_rigid_derivative of body i (no ballonet), its operations in the same order. */
-AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
-                                 const double *y, double *dydt) {
+/* fin_group_avx2 of fins 4..7, out of line (few bodies have more than four fins). */
+AVX2 __attribute__((noinline)) static void fin_group2_avx2(const sim_rigid *r, double rho,
+                                                           const double v[3], const double w[3],
+                                                           __m256d *acc, __m128d *acc2) {
+  fin_group_avx2(r, 4, rho, v, w, acc, acc2);
+}
+
+/* fin_loads on 3-vectors in registers: the fins' loads added to fo, moo (lane 3 unused). */
+AVX2 static inline void fin_loads_avx2(const sim_rigid *r, double rho, const double v[3],
+                                       const double w[3], __m256d *fo, __m256d *moo) {
+  if (r->n_fins <= 0) return;
+  __m256d acc = _mm256_blend_pd(*fo, _mm256_permute4x64_pd(*moo, _MM_SHUFFLE(0, 2, 1, 0)), 0x8);
+  __m128d acc2 = _mm256_castpd256_pd128(_mm256_permute4x64_pd(*moo, _MM_SHUFFLE(3, 3, 2, 1)));
+  fin_group_avx2(r, 0, rho, v, w, &acc, &acc2);
+  if (r->n_fins > 4) fin_group2_avx2(r, rho, v, w, &acc, &acc2);
+  *fo = acc;
+  *moo = _mm256_permute4x64_pd(_mm256_insertf128_pd(_mm256_permute4x64_pd(acc, 0xff), acc2, 1),
+                               _MM_SHUFFLE(3, 3, 2, 0));
+}
+
+/* hull_loads of a Jones-DeLaurier hull (no table) on 3-vectors in registers: v the velocity of O
+ * relative to the air, wv the rates (body axes); the force and the moment about O into fo, moo
+ * (lane 3 unused). */
+AVX2 static inline void hull_avx2(const sim_rigid *r, double rho, __m256d v, __m256d wv,
+                                  __m256d *fo, __m256d *moo) {
+  const __m256d zero = _mm256_setzero_pd(), sgn1 = _mm256_setr_pd(0.0, -0.0, 0.0, 0.0);
+  const __m256d vb = _mm256_add_pd(cross3(wv, _mm256_loadu_pd(r->r_b)), v);
+  const double x0 = _mm256_cvtsd_f64(vb), x1 = _mm256_cvtsd_f64(_mm256_permute4x64_pd(vb, 1)),
+               x2 = _mm_cvtsd_f64(_mm256_extractf128_pd(vb, 1));
+  const double c2 = x1 * x1 + x2 * x2, v2 = x0 * x0 + c2;
+  *fo = *moo = zero;
+  if (!(v2 > TINY_V2)) return;
+  const double vv = sqrt(v2), cc = sqrt(c2), hq = 0.5 * rho;
+  __m256d en = _mm256_setr_pd(0.0, 0.0, 1.0, 0.0);
+  if (cc > 1e-9 * vv)
+    en = _mm256_mul_pd(_mm256_xor_pd(vb, _mm256_set1_pd(-0.0)), _mm256_set1_pd(1.0 / cc));
+  /* q sin 2a = rho v_x |v_yz|, q sin^2 a = 1/2 rho |v_yz|^2, q cos a |cos a| likewise */
+  const double iv = 1.0 / vv, ca = x0 * iv, ch = sqrt(pos0(0.5 * (1.0 + ca)));
+  const double sh = sqrt(pos0(0.5 * (1.0 - ca))), s2 = 2.0 * hq * x0 * cc, xq = hq * c2;
+  const double fn = r->hull_kn[0] * s2 * ch + r->hull_kn[1] * xq;
+  const double fa = r->hull_ka0 * hq * x0 * fabs(x0) - r->hull_kn[0] * s2 * sh;
+  const double mn = -(r->hull_km[0] * s2 * ch + r->hull_km[1] * xq);
+  /* rotary terms: the crossflow varies along the rotating hull (omega_t = (0, r, -q)) */
+  const double cp = 2.0 * hq * x0 * ch, cf = hq * cc;
+  const double kf = cp * r->hull_rf[0] + cf * r->hull_rf[1],
+               km = cp * r->hull_rm[0] + cf * r->hull_rm[1];
+  const __m256d rn = _mm256_loadu_pd(r->r_nose);
+  const __m256d wsw = _mm256_xor_pd(_mm256_permute4x64_pd(wv, _MM_SHUFFLE(3, 1, 2, 0)), sgn1);
+  const __m256d fr = _mm256_blend_pd(zero, _mm256_mul_pd(_mm256_set1_pd(kf), wsw), 0x6);
+  const __m256d kmw = _mm256_blend_pd(zero, _mm256_mul_pd(_mm256_set1_pd(km), wv), 0x6);
+  __m256d f = _mm256_add_pd(zero, fr);
+  __m256d mo = _mm256_add_pd(zero, _mm256_add_pd(cross3(rn, fr), kmw));
+  /* F_h = (-fa, fn e_n), M_nose = mn (e_x x e_n) */
+  const __m256d fh =
+      _mm256_blend_pd(_mm256_mul_pd(_mm256_set1_pd(fn), en), _mm256_set1_pd(-fa), 0x1);
+  const __m256d esw = _mm256_xor_pd(_mm256_permute4x64_pd(en, _MM_SHUFFLE(3, 1, 2, 0)), sgn1);
+  const __m256d mnv = _mm256_blend_pd(zero, _mm256_mul_pd(_mm256_set1_pd(mn), esw), 0x6);
+  *fo = _mm256_add_pd(f, fh);
+  *moo = _mm256_add_pd(mo, _mm256_add_pd(cross3(rn, fh), mnv));
+}
+
+/* derivative_one of body i (no ballonet), its operations in the same order. */
+AVX2 __attribute__((always_inline)) static inline void body_avx2(const sim_model *m, sim_data *d,
+                                                                 const sim_rigid *r, int i,
+                                                                 const double *y, double *dydt) {
   const int k = r->node;
   const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
   double rot[12], rt[12], rho, u[3];
@@ -1149,19 +1222,29 @@ AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigi
     double ro[3], c = harness_drag(d, r, ro);
     fb = _mm256_add_pd(fb, _mm256_mul_pd(_mm256_set1_pd(c), mat3p(rot, ro)));
   }
+  const __m256d wv = ld3(w);
   if (r->aero_on) {
-    double rel[3] = {vo[0] - u[0], vo[1] - u[1], vo[2] - u[2]}, vb[4], fa[3], ma[3];
-    _mm256_storeu_pd(vb, mat3p(rot, rel));
-    if (!hull_loads(r, rho, vb, w, fa, ma)) fin_loads_avx2(r, rho, vb, w, fa, ma);
-    fb = _mm256_add_pd(fb, ld3(fa));
-    mb = _mm256_add_pd(mb, ld3(ma));
+    double rel[3] = {vo[0] - u[0], vo[1] - u[1], vo[2] - u[2]}, vb[4];
+    const __m256d vbv = mat3p(rot, rel);
+    __m256d fav, mav;
+    _mm256_storeu_pd(vb, vbv);
+    if (r->hull_jd && !r->use_table) {
+      hull_avx2(r, rho, vbv, wv, &fav, &mav);
+      fin_loads_avx2(r, rho, vb, w, &fav, &mav);
+    } else { /* a coefficient table or the simple model (no fins) */
+      double fa[4] = {0.0, 0.0, 0.0, 0.0}, ma[4] = {0.0, 0.0, 0.0, 0.0};
+      hull_loads(r, rho, vb, w, fa, ma);
+      fav = _mm256_loadu_pd(fa);
+      mav = _mm256_loadu_pd(ma);
+    }
+    fb = _mm256_add_pd(fb, fav);
+    mb = _mm256_add_pd(mb, mav);
   }
   /* the total force at O, inertial, for the statics' residual */
   st3(fi, mat3v(rt, fb));
   st3(d->rigid_moment + 3 * i, mat3v(rt, mb));
   /* velocity terms, the inverse mass matrix (sim_rigid_derivative) */
   const double *cache = fresh_cache(d, r, i);
-  const __m256d wv = ld3(w);
   __m256d rf, rm;
   if (r->n_attach) {
     const double *s1 = cache + 37 + SIM_RIGID_MAX_ATTACH;
@@ -1201,6 +1284,17 @@ AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const sim_rigi
                                      _mm256_mul_pd(_mm256_set1_pd(g), qv)));
   _mm_storeh_pd(dq + 4, _mm256_extractf128_pd(lo, 1));
   _mm_storeu_pd(dq + 5, hi);
+}
+
+/* sim_rigid_derivative with the AVX2 kernel (a body with a ballonet: the scalar code). */
+AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const double *y, double *dydt) {
+  for (int i = 0; i < m->n_rigid; i++) {
+    const sim_rigid *r = &m->rigids[i];
+    if (r->bal_on)
+      derivative_one(m, d, r, i, y, dydt);
+    else
+      body_avx2(m, d, r, i, y, dydt);
+  }
 }
 #undef AVX2
 #endif

@@ -994,6 +994,19 @@ static void test_avx2_kernel_bit_identical(void **state) {
   sim_system_def def;
   tm_lar_streamlined(&def, 6.0);
   kernel_matches_scalar("LAR streamlined", &def);
+  for (int nf = 5; nf <= SIM_AERO_MAX_FINS; nf += SIM_AERO_MAX_FINS - 5) { /* two fin groups */
+    sim_rigid_def rd = *def.points[4].rigid;
+    rd.aero.n_fins = nf;
+    for (int i = 0; i < nf; i++) {
+      rd.aero.fins[i] = rd.aero.fins[0];
+      rd.aero.fins[i].dihedral_rad = (0.3 + 2.0 * i / nf) * SIM_PI;
+      rd.aero.fins[i].area_m2 = 120.0 * 3 / nf;
+    }
+    const sim_rigid_def *keep = def.points[4].rigid;
+    def.points[4].rigid = &rd;
+    kernel_matches_scalar(nf == 5 ? "LAR streamlined, 5 fins" : "LAR streamlined, 8 fins", &def);
+    def.points[4].rigid = keep;
+  }
   tm_free(&def);
   static const char *const ex[] = {"lar-streamlined-table", "tcom365-harness", "drao-flight1",
                                    "tcom365-break", "tcom365-thunderstorm"};
