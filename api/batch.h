@@ -164,7 +164,8 @@ int api_batch_metric(const cJSON *summary, const char *name, double *v);
  * "realisation", "axes": {name: value}, "seed", "metrics": {name: number|null}}]}. */
 cJSON *api_batch_table(const api_batch *b, const api_batch_plan_info *plan,
                        const api_batch_result *res, int n_res);
-/* The same as CSV (header row, then one row per run; numbers %.17g). Caller frees. */
+/* The same as CSV (header row, then one row per run; numbers as their shortest
+ * round-trip text, api/numtext.h). Caller frees. */
 char *api_batch_table_csv(const api_batch *b, const api_batch_plan_info *plan,
                           const api_batch_result *res, int n_res);
 /* Monte Carlo statistics per cell and metric: n, mean, std, min, max, p5, p50, p95, p99 and

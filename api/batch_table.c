@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "api/batch_in.h"
+#include "api/numtext.h"
 
 cJSON *api_batch_number(double v) {
   return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull();
@@ -19,9 +20,8 @@ static void add_num(cJSON *o, const char *k, double v) {
 static int exact_numbers(cJSON *it) {
   for (; it; it = it->next) {
     if (cJSON_IsNumber(it) && isfinite(it->valuedouble)) {
-      char t[40];
-      snprintf(t, sizeof t, "%.15g", it->valuedouble);
-      if (strtod(t, NULL) != it->valuedouble) snprintf(t, sizeof t, "%.17g", it->valuedouble);
+      char t[API_NUMTEXT_MAX];
+      api_numtext(it->valuedouble, t);
       char *copy = cJSON_malloc(strlen(t) + 1);
       if (!copy) return -1;
       memcpy(copy, t, strlen(t) + 1);
@@ -160,8 +160,8 @@ static void sb_field(sbuf *s, const char *t, int first) {
 }
 
 static void sb_num(sbuf *s, double v) {
-  char t[40];
-  snprintf(t, sizeof t, "%.17g", v);
+  char t[API_NUMTEXT_MAX];
+  api_numtext(v, t);
   sb_field(s, t, 0);
 }
 

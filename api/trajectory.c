@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "api/numtext.h"
 #include "api/traj_index.h"
 
 /* ---- text CSV ---------------------------------------------------------------------- */
@@ -23,14 +24,19 @@ int api_traj_write_header(FILE *f, const sim_channels *ch) {
 }
 
 int api_traj_write_row(FILE *f, double t_s, const double *row, int n) {
-  if (fprintf(f, "%.17g", t_s) < 0) return -1;
-  for (int k = 0; k < n; k++)
-    if (fprintf(f, ",%.17g", row[k]) < 0) return -1;
+  char b[API_TRAJ_TEXT_MAX + 1];
+  api_traj_format(t_s, b);
+  if (fputs(b, f) == EOF) return -1;
+  for (int k = 0; k < n; k++) {
+    b[0] = ',';
+    api_traj_format(row[k], b + 1);
+    if (fputs(b, f) == EOF) return -1;
+  }
   return fputc('\n', f) == EOF ? -1 : 0;
 }
 
 int api_traj_format(double v, char *buf) {
-  return snprintf(buf, API_TRAJ_TEXT_MAX, "%.17g", v);
+  return api_numtext(v, buf);
 }
 
 /* ---- binary ------------------------------------------------------------------------ */

@@ -4,8 +4,9 @@
  * TWO FORMATS, ONE READER
  * - Text CSV (the CLI's trajectory.csv, and every run file written before the binary
  *   format): header "t_s,<channel>,<channel>,..." (channel names from sim_channels; the
- *   unit of each is in the summary), then rows with every number printed with "%.17g",
- *   so a value read back is bit-identical to the one simulated.
+ *   unit of each is in the summary), then rows with every number printed as its shortest
+ *   round-trip text (api/numtext.h; files written before that have "%.17g"), so a value
+ *   read back is bit-identical to the one simulated.
  * - Binary (the service's run files since format 1, written during the run: no text
  *   formatting in the step loop): a self-describing header, then fixed-size rows of
  *   little-endian IEEE 754 doubles, row-major:
@@ -29,7 +30,7 @@
  * --from DIR`) reads the header once, then complete rows one at a time. A CSV row is split
  * into its column texts (kept, so the exact digits can be re-emitted) and a value is
  * converted only when asked for; a binary row keeps its doubles and formats a column's
- * text with "%.17g" only when asked for (so a CSV or NDJSON export of a binary file is
+ * text (api_traj_format) only when asked for (so a CSV or NDJSON export of a binary file is
  * byte for byte what the text writer would have written for the same doubles). A partial
  * last line or row (a worker is still writing it) ends the rows. It keeps the latest three
  * rows, so a caller that reads one row too far (past a time cut-off) can step back once and
@@ -61,9 +62,9 @@ int api_traj_bin_layout(const char *path, long long *header_bytes, long long *ro
 /* The time (the first double) of a binary row's bytes. */
 double api_traj_bin_time(const unsigned char *row);
 
-/* The %.17g text of v into buf (at least API_TRAJ_TEXT_MAX bytes); its length. The CSV
- * writer's number format: strtod gives back v bit for bit (every finite double, subnormals
- * and -0 included). */
+/* The text of v into buf (at least API_TRAJ_TEXT_MAX bytes); its length. The CSV writer's
+ * and every export's number format: the shortest text strtod reads back as v bit for bit
+ * (api_numtext: every finite double, subnormals and -0 included; "nan", "inf" as %.17g). */
 #define API_TRAJ_TEXT_MAX 32
 int api_traj_format(double v, char *buf);
 
@@ -121,7 +122,7 @@ api_traj_row *api_traj_row_new(const api_traj_reader *r); /* NULL: no memory */
 void api_traj_row_free(api_traj_row *x);
 /* Copies src (a row of the same reader) into dst; 0, or -1 when out of memory. */
 int api_traj_row_copy(api_traj_row *dst, const api_traj_row *src);
-/* A column's text (the file's digits, or %.17g of a binary row's double) and value. */
+/* A column's text (the file's digits, or api_traj_format of a binary row's double) and value. */
 const char *api_traj_row_col(api_traj_row *x, int col);
 double api_traj_row_value(const api_traj_row *x, int col);
 /* Splits a row's text in place into exactly ncol column texts; 0, or -1 on another count. */

@@ -8,13 +8,12 @@
  * channels (sim_channels_create): node positions, the axial force of every element
  * ("<line>.e<k>.tension", recorded as the equations of motion computed it: winch-paid-out
  * lengths and damping included), the air at the aerostat, its attitude; and, when there,
- * the controller's "<line>.length" and "control.*" channels. A file recorded as "%.17g"
- * reads back bit for bit, so the same rows give the same state and the same pixels
- * whichever way they came.
- * Per row it keeps only what the pictures of the past need (the aerostat's trace and
- * heading, the controlled point's focal-plane error, the profile's earlier frames); the
- * state itself comes from the last row (velocity: the difference with the row before).
- * Element tensions missing from the rows (a file from before they were recorded) are
+ * the controller's "<line>.length" and "control.*" channels. A file recorded as text
+ * (shortest round-trip or "%.17g") reads back bit for bit, so the same rows give the same state and
+ * the same pixels whichever way they came. Per row it keeps only what the pictures of the past need
+ * (the aerostat's trace and heading, the controlled point's focal-plane error, the profile's
+ * earlier frames); the state itself comes from the last row (velocity: the difference with the row
+ * before). Element tensions missing from the rows (a file from before they were recorded) are
  * rebuilt with the simulator's element law (sim_line_element_tensions) from the recorded
  * positions and line lengths ("<line>.length" of a winch line, else the defined length),
  * without the damping term; render_builder_tension_source says which.

@@ -10,8 +10,8 @@
  *   live:     the scenario's session (api/session.h: the run's model, controller and
  *             initial state) stepped until the first row past the cut-off, each row fed
  *             to the builder by the session's sample hook.
- * The file holds the rows bit for bit ("%.17g"), so both give the same state and the
- * same pixels for the same scenario and cut-off.
+ * The file holds the rows bit for bit (doubles, or text that reads back exactly), so both
+ * give the same state and the same pixels for the same scenario and cut-off.
  * The state drawn is the latest row with t_row <= cutoff (the service's t + output_dt/2,
  * see render_http.h); the track/profile/error views' past comes from every row up to it.
  */

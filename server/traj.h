@@ -7,11 +7,11 @@
  * way. A reader re-emits a selection of it in bounded chunks for an MHD content-reader
  * callback, so a response of any length costs one row buffer and one output buffer, never
  * a cJSON tree. A text file's numbers are copied as its text; a binary file's are printed
- * with "%.17g" (the CLI writer's format), so every format carries the exact digits the
- * CLI writes for the same doubles (bit for bit); non-finite values become null in the JSON
- * formats. A partial last row (the worker is still writing) ends the stream.
- * Min/max decimation (q.points) picks whole rows of the file, never computed values:
- * each channel's true maximum and minimum over the window are among the rows sent.
+ * as their shortest round-trip text (api_traj_format, the CLI writer's format), so every
+ * format carries the exact digits the CLI writes for the same doubles (bit for bit);
+ * non-finite values become null in the JSON formats. A partial last row (the worker is still
+ * writing) ends the stream. Min/max decimation (q.points) picks whole rows of the file, never
+ * computed values: each channel's true maximum and minimum over the window are among the rows sent.
  */
 #ifndef SERVER_TRAJ_H
 #define SERVER_TRAJ_H

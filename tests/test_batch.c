@@ -10,6 +10,7 @@
 
 #include "api/batch.h"
 #include "api/batch_exec.h"
+#include "api/numtext.h"
 #include "api/runner.h"
 #include "render/chart.h"
 #include "tests/support.h"
@@ -213,7 +214,7 @@ static void test_sweep_equals_single_runs(void **state) {
   assert_int_equal(api_batch_metric(o.summaries[0], "channels.tether.tension_b.max", &bb), 0);
   assert_int_equal(api_batch_metric(o.summaries[0], "tension_max.tether", &t), 0);
   assert_true(t == fmax(a, bb) && t > 0);
-  /* the CSV has a header and 6 rows, numbers in %.17g */
+  /* the CSV has a header and 6 rows, numbers as their shortest round-trip text */
   char *csv = api_batch_table_csv(b, &o.plan, o.res, o.n);
   int lines = 0;
   for (const char *c = csv; *c; c++)
@@ -221,7 +222,7 @@ static void test_sweep_equals_single_runs(void **state) {
   assert_int_equal(lines, 7);
   assert_non_null(strstr(csv, "run,run_id,state,cell,realisation,len,u,seed,"));
   char want[64];
-  snprintf(want, sizeof want, "%.17g", metric_of(table, 5, "tension_max.tether"));
+  api_numtext(metric_of(table, 5, "tension_max.tether"), want);
   assert_non_null(strstr(csv, want));
   free(csv);
   cJSON_Delete(table);

@@ -14,6 +14,7 @@
 
 #include "api/batch.h"
 #include "api/batch_exec.h"
+#include "api/numtext.h"
 #include "server/serve.h"
 #include "server/store.h"
 #include "tests/http_client.h"
@@ -188,8 +189,9 @@ static void test_sweep_through_the_queue(void **state) {
   snprintf(path, sizeof path, "/v1/batches/%s/table.csv", id);
   resp csv = get(path);
   assert_int_equal(csv.code, 200);
-  char want[64];
-  snprintf(want, sizeof want, ",%.17g,", t5);
+  char want[64] = ",";
+  api_numtext(t5, want + 1);
+  strcat(want, ",");
   assert_non_null(strstr(csv.body, want));
   resp_free(&csv);
   /* the heat map and the line plot */

@@ -12,8 +12,12 @@
  *      default 20): min and median, and the ratio (BENCH_TRAJ_REPS repetitions, default 3);
  *   3. the stored bytes per row (file, and zlib level 6 as the PostgreSQL chunks store it);
  *   4. the export: GET .../trajectory (CSV) of the same run from each store: a binary file
- *      pays the %.17g formatting here instead of during the run.
+ *      pays the number formatting here instead of during the run;
+ *   5. the export's number format: the captured values printed with "%.17g" (the format
+ *      before) and as their shortest round-trip text (api/numtext.h, now): ns and bytes per
+ *      value, min and median of REPS, interleaved.
  * Prints /proc/loadavg before and after: the machine is shared.
+ * BENCH_TRAJ_NO_SERVICE=1 skips parts 2.-4.
  * BENCH_TRAJ_HOOK=text|binary runs only part 1 with that writer, once, for callgrind:
  *   valgrind --tool=callgrind --toggle-collect=write_rows build/bench_traj
  * (instructions inside write_rows / the rows printed = instructions per row). */
@@ -28,6 +32,7 @@
 #include <zlib.h>
 
 #include "api/file.h"
+#include "api/numtext.h"
 #include "api/runner.h"
 #include "api/scenario.h"
 #include "api/trajectory.h"
@@ -124,6 +129,19 @@ static double write_rows(const capture *c, int binary, const char *path) {
   double dt = mono() - t0;
   fclose(f);
   return dt / c->rows;
+}
+
+/* Formats every captured value with "%.17g" (shortest = 0) or api_numtext; seconds per value,
+ * and the text bytes per value in *bytes. */
+static double format_values(const capture *c, int shortest, double *bytes) {
+  char b[API_NUMTEXT_MAX];
+  size_t n = (size_t)c->rows * (size_t)c->ncol, total = 0;
+  double t0 = mono();
+  for (size_t i = 0; i < n; i++)
+    total += (size_t)(shortest ? api_numtext(c->v[i], b) : snprintf(b, sizeof b, "%.17g", c->v[i]));
+  double dt = mono() - t0;
+  *bytes = (double)total / (double)n;
+  return dt / (double)n;
 }
 
 /* ---- 2.-4. the service path ------------------------------------------------------------ */
@@ -303,12 +321,32 @@ int main(void) {
     hmd[b] = median(hook[b], REPS);
     hmn[b] = hook[b][0];
   }
-  printf("sample hook, %d values a row (%d rows x %d reps): text CSV %%.17g min %.1f us "
+  printf("sample hook, %d values a row (%d rows x %d reps): text CSV min %.1f us "
          "median %.1f us; binary min %.2f us median %.2f us; text/binary median %.0fx\n",
          c.ncol, c.rows, REPS, 1e6 * hmn[0], 1e6 * hmd[0], 1e6 * hmn[1], 1e6 * hmd[1],
          median(hr, REPS));
 
+  /* 5. the number format, on the same values */
+  double fmt[2][REPS], fb[2] = {0, 0}, fr[REPS];
+  for (int rep = 0; rep < REPS; rep++) {
+    for (int k = 0; k < 2; k++) {
+      int sh = (rep + k) % 2;
+      fmt[sh][rep] = format_values(&c, sh, &fb[sh]);
+    }
+    fr[rep] = fmt[1][rep] / fmt[0][rep];
+  }
+  double fmn[2] = {fmt[0][0], fmt[1][0]};
+  for (int rep = 1; rep < REPS; rep++)
+    for (int k = 0; k < 2; k++)
+      fmn[k] = fmt[k][rep] < fmn[k] ? fmt[k][rep] : fmn[k];
+  printf("export number format, %d values: %%.17g min %.0f ns median %.0f ns, %.2f bytes a "
+         "value; shortest round-trip min %.0f ns median %.0f ns, %.2f bytes a value; "
+         "shortest/%%.17g time median %.2fx, bytes %.3fx\n",
+         c.rows * c.ncol, 1e9 * fmn[0], 1e9 * median(fmt[0], REPS), fb[0], 1e9 * fmn[1],
+         1e9 * median(fmt[1], REPS), fb[1], median(fr, REPS), fb[1] / fb[0]);
+
   /* 2.-4. the service */
+  if (getenv("BENCH_TRAJ_NO_SERVICE")) return 0;
   svc s[2];
   if (svc_start(&s[0], 0) || svc_start(&s[1], 1)) return 1;
   const char *reps = getenv("BENCH_TRAJ_REPS");

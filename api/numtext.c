@@ -1,0 +1,167 @@
+/* api/numtext.c - the shortest round-trip text of a double (see api/numtext.h). */
+#include "api/numtext.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A decimal of p significant digits d[0..p-1] (ASCII) times 10^(x - p + 1): d[0].d[1..] e x. */
+typedef struct {
+  char d[24];
+  int p, x;
+} decimal;
+
+/* The nearest p-digit decimal to a (>= 0), from printf's exactly rounded "%.*e". */
+static void nearest(double a, int p, decimal *out) {
+  char s[40];
+  snprintf(s, sizeof s, "%.*e", p - 1, a);
+  int n = 0;
+  const char *c = s;
+  for (; *c != 'e'; c++)
+    if (*c != '.') out->d[n++] = *c;
+  out->p = n;
+  out->x = atoi(c + 1);
+}
+
+/* The next p-digit decimal above (up = 1) or below (up = 0) q, in place. */
+static void step(decimal *q, int up) {
+  int i = q->p - 1;
+  if (up) {
+    while (i >= 0 && q->d[i] == '9')
+      q->d[i--] = '0';
+    if (i >= 0) {
+      q->d[i]++;
+    } else { /* 99..9 -> 100..0, one decade up */
+      q->d[0] = '1';
+      q->x++;
+    }
+  } else {
+    while (i >= 0 && q->d[i] == '0')
+      q->d[i--] = '9';
+    q->d[i]--;            /* d[0] >= '1', so i >= 0 */
+    if (q->d[0] == '0') { /* 100..0 -> 99..9, one decade down */
+      memmove(q->d, q->d + 1, (size_t)(q->p - 1));
+      q->d[q->p - 1] = '9';
+      q->x--;
+    }
+  }
+}
+
+/* q as "d.ddde+x" for strtod. */
+static void scientific(const decimal *q, char *s) {
+  int n = 0;
+  s[n++] = q->d[0];
+  s[n++] = '.';
+  memcpy(s + n, q->d + 1, (size_t)(q->p - 1));
+  n += q->p - 1;
+  snprintf(s + n, 16, "e%d", q->x);
+}
+
+/* q as %.Pg prints it (P = max(15, q's digits)): trailing zeros dropped, fixed notation for
+ * -4 <= x < P, else d.ddde+xx. */
+static int g_style(const decimal *q, int neg, char *buf) {
+  int n = q->p, P = q->p < 15 ? 15 : q->p, k = 0;
+  while (n > 1 && q->d[n - 1] == '0')
+    n--;
+  if (neg) buf[k++] = '-';
+  if (q->x < -4 || q->x >= P) {
+    buf[k++] = q->d[0];
+    if (n > 1) {
+      buf[k++] = '.';
+      memcpy(buf + k, q->d + 1, (size_t)(n - 1));
+      k += n - 1;
+    }
+    return k + snprintf(buf + k, 16, "e%c%02d", q->x < 0 ? '-' : '+', abs(q->x));
+  }
+  if (q->x < 0) {
+    buf[k++] = '0';
+    buf[k++] = '.';
+    for (int i = 0; i < -q->x - 1; i++)
+      buf[k++] = '0';
+    memcpy(buf + k, q->d, (size_t)n);
+    k += n;
+  } else {
+    for (int i = 0; i <= q->x; i++)
+      buf[k++] = i < n ? q->d[i] : '0';
+    if (n > q->x + 1) {
+      buf[k++] = '.';
+      memcpy(buf + k, q->d + q->x + 1, (size_t)(n - q->x - 1));
+      k += n - q->x - 1;
+    }
+  }
+  buf[k] = 0;
+  return k;
+}
+
+/* The exact path (zero, subnormals, powers of two): for p = 1, 2, ... the nearest p-digit
+ * decimal, then its neighbour on the other side of v; the first that reads back. */
+static int exact(double v, char *buf) {
+  double a = fabs(v);
+  for (int p = 1; p <= 17; p++) {
+    decimal q;
+    char s[40];
+    nearest(a, p, &q);
+    scientific(&q, s);
+    double w = strtod(s, NULL);
+    if (w == a) return g_style(&q, signbit(v) != 0, buf);
+    step(&q, w < a);
+    scientific(&q, s);
+    if (strtod(s, NULL) == a) return g_style(&q, signbit(v) != 0, buf);
+  }
+  return snprintf(buf, API_NUMTEXT_MAX, "%.17g", v); /* not reached: 17 digits always do */
+}
+
+/* q: the p-digit rounding (p = 15 or 16) of the 17-digit d; returns |q - d| in units of d's
+ * last digit. When d's digits past p are exactly a half (d, itself rounded, cannot tell the
+ * way) q is printf's and the answer -1. */
+static int round_to(double a, const decimal *d, int p, decimal *q) {
+  if (d->d[p] == '5' && (p == 16 || d->d[16] == '0')) {
+    nearest(a, p, q);
+    return -1;
+  }
+  int tail = p == 16 ? d->d[16] - '0' : 10 * (d->d[15] - '0') + d->d[16] - '0';
+  int unit = p == 16 ? 10 : 100;
+  memcpy(q->d, d->d, (size_t)p);
+  q->p = p;
+  q->x = d->x;
+  if (tail < unit / 2) return tail;
+  step(q, 1);
+  return unit - tail;
+}
+
+/* 1 when q reads back as a. dist: |q - d17| in units of d17's last digit u (-1: unknown);
+ * h: half of a's ulp in units of u. Since |d17 - a| <= u / 2, |q - a| is dist +- 1/2: when
+ * that is clearly inside or outside h the answer needs no strtod. */
+static int decimal_reads_back(double a, const decimal *q, int dist, double h) {
+  if (dist >= 0 && dist + 0.5 < h - 1e-9) return 1;
+  if (dist >= 0 && dist - 0.5 > h + 1e-9) return 0;
+  char s[40];
+  scientific(q, s);
+  return strtod(s, NULL) == a;
+}
+
+int api_numtext(double v, char *buf) {
+  if (!isfinite(v)) return snprintf(buf, API_NUMTEXT_MAX, "%.17g", v);
+  uint64_t u;
+  memcpy(&u, &v, sizeof u);
+  uint64_t e = u >> 52 & 0x7ff, m = u & ((UINT64_C(1) << 52) - 1);
+  if (e == 0 || m == 0) return exact(v, buf);
+  /* One exact print of 17 digits D; the 16- and 15-digit nearest are its roundings. If the
+   * 16-digit one does not read back, no shorter one does (symmetric interval). a is
+   * (2^52 + m) ulps and D (as an integer) units of its last digit, so half an ulp is
+   * D / (2 (2^52 + m)) of those units (to a relative 1e-15). */
+  double a = fabs(v);
+  int neg = signbit(v) != 0;
+  decimal d17, q16, q15;
+  nearest(a, 17, &d17);
+  uint64_t digits = 0;
+  for (int i = 0; i < 17; i++)
+    digits = 10 * digits + (uint64_t)(d17.d[i] - '0');
+  double h = 0.5 * (double)digits / (double)(m | UINT64_C(1) << 52);
+  int dist = round_to(a, &d17, 16, &q16);
+  if (!decimal_reads_back(a, &q16, dist, h)) return g_style(&d17, neg, buf);
+  dist = round_to(a, &d17, 15, &q15);
+  return g_style(decimal_reads_back(a, &q15, dist, h) ? &q15 : &q16, neg, buf);
+}
