@@ -60,14 +60,14 @@ static uint32_t get_u32(const unsigned char *p) {
 }
 
 /* Little-endian bytes of v (a no-op copy on little-endian machines). */
-static void le_double(double v, unsigned char *p) {
+void api_traj_le_double(double v, unsigned char *p) {
   uint64_t u;
   memcpy(&u, &v, 8);
   for (int i = 0; i < 8; i++)
     p[i] = (unsigned char)(u >> (8 * i));
 }
 
-static double double_le(const unsigned char *p) {
+double api_traj_double_le(const unsigned char *p) {
   uint64_t u = 0;
   for (int i = 0; i < 8; i++)
     u |= (uint64_t)p[i] << (8 * i);
@@ -77,7 +77,7 @@ static double double_le(const unsigned char *p) {
 }
 
 double api_traj_bin_time(const unsigned char *row) {
-  return double_le(row);
+  return api_traj_double_le(row);
 }
 
 static size_t strings_bytes(const sim_channels *ch) {
@@ -122,10 +122,10 @@ int api_traj_bin_write_row(FILE *f, double t_s, const double *row, int n) {
   if (!BIN_SWAP)
     return fwrite(&t_s, 8, 1, f) == 1 && fwrite(row, 8, (size_t)n, f) == (size_t)n ? 0 : -1;
   unsigned char b[8];
-  le_double(t_s, b);
+  api_traj_le_double(t_s, b);
   if (fwrite(b, 8, 1, f) != 1) return -1;
   for (int k = 0; k < n; k++) {
-    le_double(row[k], b);
+    api_traj_le_double(row[k], b);
     if (fwrite(b, 8, 1, f) != 1) return -1;
   }
   return 0;
@@ -392,7 +392,7 @@ static int next_binary(api_traj_reader *r, api_traj_row *s) {
   }
   if (BIN_SWAP)
     for (int c = 0; c < r->ncol; c++)
-      s->v[c] = double_le(r->raw + 8 * c);
+      s->v[c] = api_traj_double_le(r->raw + 8 * c);
   memset(s->fmt, 0, (size_t)r->ncol);
   return 1;
 }
@@ -431,7 +431,7 @@ static long long bin_rows(long long size, long long h, long long rb) {
 static int bin_time(int fd, long long h, long long rb, long long i, double *t) {
   unsigned char b[8];
   if (pread(fd, b, 8, (off_t)(h + i * rb)) != 8) return -1;
-  *t = double_le(b);
+  *t = api_traj_double_le(b);
   return 0;
 }
 

@@ -59,6 +59,12 @@ long api_traj_bin_row_bytes(int n);
  * no file, or too short to tell), -1 a binary file this version cannot read. */
 int api_traj_bin_layout(const char *path, long long *header_bytes, long long *row_bytes);
 
+/* The byte order of the binary format, whatever the machine's: the 8 little-endian bytes of
+ * v into p, and the double of 8 little-endian bytes. A little-endian machine writes and reads
+ * rows with one fwrite/fread; a big-endian one goes through these for every value. */
+void api_traj_le_double(double v, unsigned char *p);
+double api_traj_double_le(const unsigned char *p);
+
 /* The time (the first double) of a binary row's bytes. */
 double api_traj_bin_time(const unsigned char *row);
 

@@ -1502,6 +1502,19 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
                    &errs, "parameter", NULL);
   }
   if (rc != TRAJ_OK) return internal_error(s, c, r, "cannot read the trajectory");
+  /* a finished run's file no longer changes: its ETag, and 304 for a client that has it */
+  char etag[40] = "";
+  if (run_state_terminal(st) && traj_etag(path, &q, r->gzip, etag, sizeof etag) == 0) {
+    const char *inm = header(c, "If-None-Match");
+    if (inm && (strstr(inm, etag) || strcmp(inm, "*") == 0)) {
+      traj_close(tr);
+      struct MHD_Response *nm = MHD_create_response_from_buffer(0, NULL, MHD_RESPMEM_PERSISTENT);
+      if (!nm) return internal_error(s, c, r, "out of memory");
+      MHD_add_response_header(nm, "ETag", etag);
+      MHD_add_response_header(nm, "Vary", "Accept-Encoding");
+      return reply(s, c, r, MHD_HTTP_NOT_MODIFIED, nm);
+    }
+  }
   struct MHD_Response *resp = NULL;
   if (r->gzip) {
     gz_stream *g = gz_stream_new(traj_source, tr, traj_source_free);
@@ -1522,6 +1535,10 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   MHD_add_response_header(resp, "Content-Type", traj_format_types[q.format]);
   MHD_add_response_header(resp, "Content-Disposition", disp);
   MHD_add_response_header(resp, "Vary", "Accept-Encoding");
+  if (etag[0]) {
+    MHD_add_response_header(resp, "ETag", etag);
+    MHD_add_response_header(resp, "Cache-Control", "no-cache"); /* revalidate: 304 */
+  }
   return reply(s, c, r, MHD_HTTP_OK, resp);
 }
 

@@ -15,8 +15,9 @@ typedef struct server_limits {
   double max_traj_bytes;       /* trajectory file bytes per run (B); 0 = no limit */
 } server_limits;
 
-/* Bytes a trajectory value takes in the CSV (%.17g and a comma): the CLI's trajectory.csv and
- * every CSV export, an upper estimate. */
+/* Bytes a trajectory value takes in the CSV (its shortest round-trip text and a comma; 17-18
+ * on the examples, 25 at most): the CLI's trajectory.csv and every CSV export, an upper
+ * estimate. */
 #define SERVER_BYTES_PER_VALUE 24.0
 /* Bytes a value takes in the service's stored trajectory (binary rows of doubles, api/trajectory.h;
  * the header aside): the estimate of the bounds and the quota at validation time; the worker

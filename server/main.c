@@ -17,12 +17,12 @@
 #include "api/runner.h"
 #include "api/scenario.h"
 #include "api/stability.h"
-#include "api/trajectory.h"
 #include "server/batch_cli.h"
 #include "server/limits.h"
 #include "server/render_cli.h"
 #include "server/report_files.h"
 #include "server/serve.h"
+#include "server/traj_pipe.h"
 
 static const char *const exit_help = AT_EXIT_HELP;
 
@@ -117,8 +117,14 @@ static int cmd_validate(int argc, char **argv) {
          sc->run.integrator->name);
   double rows, per_row;
   server_output_size(sc, &rows, &per_row);
-  printf("%s: output: %.0f rows x %.0f values, about %.1f MB\n", argv[1], rows, per_row,
-         rows * per_row * SERVER_BYTES_PER_VALUE / 1048576.0);
+  if (sc->trajectory)
+    printf("%s: output: %.0f rows x %.0f values, a CSV of at most %.1f MB (the service stores "
+           "%.1f MB of binary rows)\n",
+           argv[1], rows, per_row, rows * per_row * SERVER_BYTES_PER_VALUE / 1048576.0,
+           rows * per_row * SERVER_STORED_BYTES_PER_VALUE / 1048576.0);
+  else
+    printf("%s: output: no trajectory (simulation.trajectory is false): the summary only\n",
+           argv[1]);
   cJSON *w = cJSON_CreateArray();
   rc = api_scenario_warnings(sc, rows, per_row, SERVER_BYTES_PER_VALUE, w);
   api_scenario_free(sc);
@@ -190,6 +196,7 @@ static const char *const design_help =
 
 typedef struct cli_sink {
   FILE *csv;
+  traj_pipe *pipe;  /* binary rows in, CSV text out of the step loop (server/traj_pipe.h) */
   int bar;          /* draw a progress bar on stderr */
   int last_percent; /* last percent drawn */
   int io_error;
@@ -198,14 +205,14 @@ typedef struct cli_sink {
 static int cli_header(void *user, const sim_channels *ch) {
   cli_sink *s = user;
   if (!s->csv) return 0; /* simulation.trajectory false */
-  if (api_traj_write_header(s->csv, ch)) s->io_error = 1;
+  if (traj_pipe_header(s->pipe, ch)) s->io_error = 1;
   return s->io_error;
 }
 
 static int cli_sample(void *user, double t, const double *row, int n) {
   cli_sink *s = user;
   if (!s->csv) return 0;
-  if (api_traj_write_row(s->csv, t, row, n)) s->io_error = 1;
+  if (traj_pipe_row(s->pipe, t, row, n)) s->io_error = 1;
   return s->io_error;
 }
 
@@ -295,8 +302,10 @@ static int cmd_run(int argc, char **argv) {
   cli_sink s = {.csv = sc->trajectory ? fopen(csv_path, "w") : NULL,
                 .bar = !quiet && isatty(2),
                 .last_percent = -1};
-  if (sc->trajectory && !s.csv) {
+  if (s.csv) s.pipe = traj_pipe_new(s.csv);
+  if (sc->trajectory && !s.pipe) {
     fprintf(stderr, "aerotether run: cannot write %s: %s\n", csv_path, strerror(errno));
+    if (s.csv) fclose(s.csv);
     api_scenario_free(sc);
     return EXIT_IO;
   }
@@ -304,6 +313,7 @@ static int cmd_run(int argc, char **argv) {
   cJSON *summary = NULL;
   sim_error err = {0};
   rc = api_run(sc, &sink, &summary, &err);
+  if (s.pipe && traj_pipe_finish(s.pipe)) s.io_error = 1; /* the rows still queued */
   if (s.csv && fclose(s.csv) != 0) s.io_error = 1;
   api_scenario_free(sc);
   if (s.io_error) {

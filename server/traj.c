@@ -6,6 +6,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <nettle/sha2.h>
+#include <sys/stat.h>
+
 #include "api/trajectory.h"
 
 const char *const traj_format_names[TRAJ_FORMAT_COUNT] = {"csv", "ndjson", "json"};
@@ -364,4 +367,25 @@ void traj_close(traj_reader *r) {
   free(r->slot_val);
   free(r->slot_order);
   free(r);
+}
+
+int traj_etag(const char *path, const traj_query *q, int gzip, char *out, size_t len) {
+  struct stat st;
+  if (stat(path, &st) != 0 || len < 32) return -1;
+  char key[512];
+  int n = snprintf(key, sizeof key, "%s|%llu|%llu|%lld|%lld.%09ld|%d|%a|%a|%ld|%ld|%d|",
+                   TRAJ_TEXT_VERSION, (unsigned long long)st.st_dev, (unsigned long long)st.st_ino,
+                   (long long)st.st_size, (long long)st.st_mtim.tv_sec, (long)st.st_mtim.tv_nsec,
+                   (int)q->format, q->t0_s, q->t1_s, q->stride, q->points, gzip);
+  struct sha256_ctx ctx;
+  sha256_init(&ctx);
+  sha256_update(&ctx, n > 0 ? (size_t)n : 0, (const uint8_t *)key);
+  if (q->channels) sha256_update(&ctx, strlen(q->channels), (const uint8_t *)q->channels);
+  uint8_t d[SHA256_DIGEST_SIZE];
+  sha256_digest(&ctx, sizeof d, d);
+  int k = snprintf(out, len, "\"t-");
+  for (int i = 0; i < 10; i++)
+    k += snprintf(out + k, len - (size_t)k, "%02x", d[i]);
+  snprintf(out + k, len - (size_t)k, "\"");
+  return 0;
 }

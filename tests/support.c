@@ -39,6 +39,26 @@ char *support_read_file(const char *path, size_t *len) {
   return buf;
 }
 
+void support_assert_same_file(const char *a, const char *b) {
+  size_t la = 0, lb = 0;
+  char *x = support_read_file(a, &la), *y = support_read_file(b, &lb);
+  assert_non_null(x);
+  assert_non_null(y);
+  assert_int_equal(la, lb);
+  assert_memory_equal(x, y, la);
+  free(x);
+  free(y);
+}
+
+FILE *support_temp_file(char *path, const char *what, const char *mode) {
+  snprintf(path, 64, "/tmp/aerotether-%s-XXXXXX", what);
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  FILE *f = fdopen(fd, mode);
+  assert_non_null(f);
+  return f;
+}
+
 void support_build(const sim_system_def *def, sim_model **m, sim_data **d) {
   sim_error err;
   int rc = sim_model_create(def, m, &err);

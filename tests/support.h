@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include <cmocka.h>
 
@@ -20,6 +21,11 @@ void support_assert_near(double a, double b, double tol, const char *sa, const c
 
 /* Reads a whole file into a new NUL-terminated buffer; NULL if it cannot. */
 char *support_read_file(const char *path, size_t *len);
+/* Asserts that the files at a and b hold the same bytes. */
+void support_assert_same_file(const char *a, const char *b);
+/* A new temporary file /tmp/aerotether-<what>-XXXXXX (its name into path, 64 bytes) opened
+ * with mode; asserts success. */
+FILE *support_temp_file(char *path, const char *what, const char *mode);
 
 struct sim_system_def;
 struct sim_model;

@@ -1243,6 +1243,76 @@ static void test_gzip_and_download_names(void **state) {
   free(sc);
 }
 
+/* A finished run's trajectory has an ETag per query and encoding: If-None-Match with it is a
+ * 304 with no body; another query, another encoding or another tag is a 200. A run still
+ * running has none (its file grows). */
+static void test_trajectory_etag(void **state) {
+  (void)state;
+  char *sc = scenario("etag", 3.0, 0.01);
+  char id[64], path[200], tag[64], tag2[64], tagz[64], inm[96];
+  submit(sc, id);
+  assert_true(wait_status(id, "succeeded", 120) >= 0);
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory?channels=balloon.z", id);
+  resp a = get(path);
+  assert_int_equal(a.code, 200);
+  assert_int_equal(resp_header(&a, "ETag", tag, sizeof tag), 0);
+  assert_true(strncmp(tag, "\"t-", 3) == 0 && strlen(tag) == 24);
+  char cc[64];
+  assert_int_equal(resp_header(&a, "Cache-Control", cc, sizeof cc), 0);
+  assert_string_equal(cc, "no-cache");
+  snprintf(inm, sizeof inm, "If-None-Match: %s", tag);
+  const char *const h1[] = {inm, NULL};
+  resp b = http("GET", path, NULL, 0, h1, 30);
+  assert_int_equal(b.code, 304);
+  assert_int_equal(b.len, 0);
+  assert_int_equal(resp_header(&b, "ETag", tag2, sizeof tag2), 0);
+  assert_string_equal(tag2, tag);
+  resp_free(&b);
+  /* the same tag on another query: a 200 with its own tag */
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory?channels=balloon.x", id);
+  b = http("GET", path, NULL, 0, h1, 30);
+  assert_int_equal(b.code, 200);
+  assert_int_equal(resp_header(&b, "ETag", tag2, sizeof tag2), 0);
+  assert_string_not_equal(tag2, tag);
+  resp_free(&b);
+  /* the gzip encoding is another representation */
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory?channels=balloon.z", id);
+  const char *const hz[] = {inm, "Accept-Encoding: gzip", NULL};
+  b = http("GET", path, NULL, 0, hz, 30);
+  assert_int_equal(b.code, 200);
+  assert_int_equal(resp_header(&b, "ETag", tagz, sizeof tagz), 0);
+  assert_string_not_equal(tagz, tag);
+  resp_free(&b);
+  /* a stale tag */
+  const char *const hs[] = {"If-None-Match: \"t-00000000000000000000\"", NULL};
+  b = http("GET", path, NULL, 0, hs, 30);
+  assert_int_equal(b.code, 200);
+  assert_int_equal(b.len, a.len);
+  resp_free(&b);
+  resp_free(&a);
+  /* running: no tag */
+  char *slow = scenario("etag-slow", 600.0, 0.01);
+  char id2[64];
+  submit(slow, id2);
+  assert_true(wait_status(id2, "running", 60) >= 0);
+  snprintf(path, sizeof path, "/v1/runs/%s/trajectory?channels=balloon.z&t1=0", id2);
+  double t0 = now_s();
+  do { /* the first rows may take a moment */
+    b = get(path);
+    if (b.code == 200) break;
+    resp_free(&b);
+    usleep(20000);
+  } while (now_s() - t0 < 30);
+  assert_int_equal(b.code, 200);
+  assert_int_not_equal(resp_header(&b, "ETag", tag2, sizeof tag2), 0);
+  resp_free(&b);
+  snprintf(path, sizeof path, "/v1/runs/%s:cancel", id2);
+  resp c = post(path, "");
+  resp_free(&c);
+  free(slow);
+  free(sc);
+}
+
 /* GET /spectrum: bins at k fs / nseg, the default nseg rule, a channel's coherence with
  * itself 1 at every bin, densities that integrate to about the variance; bad parameters
  * are 400s naming the parameter; and the result's percentile fields and extremes. */
@@ -1348,6 +1418,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_scenario_static_minmax, setup, teardown),
       cmocka_unit_test_setup_teardown(test_get_keep_alive, setup, teardown),
       cmocka_unit_test_setup_teardown(test_gzip_and_download_names, setup, teardown),
+      cmocka_unit_test_setup_teardown(test_trajectory_etag, setup, teardown),
       cmocka_unit_test_setup_teardown(test_spectrum_and_extremes, setup, teardown),
   };
   int rc = cmocka_run_group_tests(tests, NULL, NULL);

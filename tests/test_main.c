@@ -113,6 +113,23 @@ static void test_validate_reports_every_error(void **state) {
   free(out);
   assert_int_equal(run("validate api/examples/lar-spherical.json", &out), 0);
   assert_non_null(strstr(out, "valid"));
+  assert_non_null(strstr(out, "output: 3001 rows x "));
+  assert_non_null(strstr(out, "a CSV of at most "));
+  free(out);
+  /* simulation.trajectory false: no trajectory, said so (not "0 rows") */
+  write_file("notraj.json",
+             "{\"points\": [{\"name\": \"a\", \"kind\": \"fixed\", \"position_m\": [0,0,0]},"
+             " {\"name\": \"b\", \"kind\": \"fixed\", \"position_m\": [0,0,10]}],"
+             " \"lines\": [{\"name\": \"l\", \"from\": \"a\", \"to\": \"b\", \"length_m\": 10,"
+             " \"material\": {\"diameter_m\": 0.006, \"axial_stiffness_N\": 1e6,"
+             " \"mass_per_length_kg_m\": 0.02}}],"
+             " \"simulation\": {\"dt_s\": 0.001, \"duration_s\": 1, \"trajectory\": false}}");
+  snprintf(args, sizeof args, "validate %s/notraj.json", tmpdir);
+  int rc = run(args, &out);
+  if (rc) print_message("%s\n", out);
+  assert_int_equal(rc, 0);
+  assert_non_null(strstr(out, "output: no trajectory (simulation.trajectory is false)"));
+  assert_null(strstr(out, "0 rows"));
   free(out);
 }
 

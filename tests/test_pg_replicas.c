@@ -120,8 +120,18 @@ static int setup(void **state) {
   return system(cmd) == 0 ? 0 : -1;
 }
 
+/* A replica test_fenced_write paused (SIGSTOP) and has not resumed yet: a failed check on
+ * the way must not leave it stopped (it holds its port and its directory). */
+static pid_t frozen = -1;
+
 static int teardown(void **state) {
   (void)state;
+  if (frozen > 0) { /* SIGKILL ends a stopped process too; then reap it */
+    kill(frozen, SIGKILL);
+    kill(frozen, SIGCONT);
+    waitpid(frozen, NULL, 0);
+    frozen = -1;
+  }
   reps_down();
   return 0;
 }
@@ -532,9 +542,9 @@ static void test_fenced_write(void **state) {
     usleep(20000);
   }
   /* r1 freezes mid-run (at once: the run takes about 0.3 s), then a second replica starts */
-  kill(reps[0].pid, SIGSTOP);
-  pid_t frozen = reps[0].pid;
-  reps[0].pid = -1; /* not asked while frozen */
+  frozen = reps[0].pid;
+  reps[0].pid = -1; /* not asked while frozen; the teardown kills it if a check fails */
+  kill(frozen, SIGSTOP);
   n_reps = 2;
   replica *r2 = &reps[1];
   memset(r2, 0, sizeof *r2);
@@ -555,7 +565,8 @@ static void test_fenced_write(void **state) {
   int n_before = check_events(id, "succeeded");
   /* r1 wakes up with a run it believes it still has */
   reps[0].pid = frozen;
-  kill(frozen, SIGCONT);
+  frozen = -1; /* reps_down's again */
+  kill(reps[0].pid, SIGCONT);
   char log[128];
   snprintf(log, sizeof log, "%s.log", reps[0].dir);
   double t0 = now_s();

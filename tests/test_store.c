@@ -603,14 +603,7 @@ static void test_traj_db_formats(void **state) {
                     bytes / ROWS);
     }
     assert_int_equal(traj_db_fetch(f->st, "k1", back[fmt]), STORE_OK);
-    size_t la = 0, lb = 0;
-    char *a = api_read_file(src[fmt], 64 << 20, &la), *b = api_read_file(back[fmt], 64 << 20, &lb);
-    assert_non_null(a);
-    assert_non_null(b);
-    assert_int_equal(la, lb);
-    assert_memory_equal(a, b, la);
-    free(a);
-    free(b);
+    support_assert_same_file(src[fmt], back[fmt]);
   }
   /* the two fetched files read the same */
   api_traj_reader *rd[2];

@@ -95,15 +95,47 @@ static void test_format_round_trips_bits(void **state) {
   }
 }
 
+/* The byte-order functions (the big-endian machine's path for every value) on hand-made
+ * little-endian bytes: known doubles, -0, the smallest subnormal, a NaN's payload; and on
+ * this machine their bytes are the row's own (what one fwrite writes). */
+static void test_byte_order_functions(void **state) {
+  (void)state;
+  static const struct {
+    unsigned char b[8];
+    uint64_t bits;
+  } known[] = {
+      {{0, 0, 0, 0, 0, 0, 0xf0, 0x3f}, 0x3ff0000000000000ULL},                   /* 1 */
+      {{0, 0, 0, 0, 0, 0, 0x04, 0xc0}, 0xc004000000000000ULL},                   /* -2.5 */
+      {{0, 0, 0, 0, 0, 0, 0, 0x80}, 0x8000000000000000ULL},                      /* -0 */
+      {{1, 0, 0, 0, 0, 0, 0, 0}, 0x0000000000000001ULL},                         /* 5e-324 */
+      {{0x9a, 0x99, 0x99, 0x99, 0x99, 0x99, 0xb9, 0x3f}, 0x3fb999999999999aULL}, /* 0.1 */
+      {{0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0xf7, 0x7f}, 0x7ff7060504030201ULL}, /* a NaN */
+  };
+  for (size_t i = 0; i < sizeof known / sizeof known[0]; i++) {
+    double v = api_traj_double_le(known[i].b);
+    uint64_t bits;
+    memcpy(&bits, &v, 8);
+    assert_true(bits == known[i].bits);
+    unsigned char out[8];
+    api_traj_le_double(v, out);
+    assert_memory_equal(out, known[i].b, 8);
+  }
+  uint64_t x = 99;
+  for (int i = 0; i < 10000; i++) {
+    double v = random_double(&x), w;
+    unsigned char out[8];
+    api_traj_le_double(v, out);
+    w = api_traj_double_le(out);
+    assert_memory_equal(&v, &w, 8);
+    const uint16_t one = 1;
+    if (*(const unsigned char *)&one == 1) assert_memory_equal(out, &v, 8); /* little-endian */
+  }
+}
+
 static char path[64], tpath[64];
 
 static FILE *temp(char *p) {
-  snprintf(p, 64, "/tmp/aerotether-trajectory-XXXXXX");
-  int fd = mkstemp(p);
-  assert_true(fd >= 0);
-  FILE *f = fdopen(fd, "wb");
-  assert_non_null(f);
-  return f;
+  return support_temp_file(p, "trajectory", "wb");
 }
 
 static sim_channel chs3[3] = {{.name = "a.x", .unit = "m"},
@@ -271,6 +303,7 @@ static void test_binary_partial_header_and_rows(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {cmocka_unit_test(test_header_and_round_trip),
                                      cmocka_unit_test(test_format_round_trips_bits),
+                                     cmocka_unit_test(test_byte_order_functions),
                                      cmocka_unit_test(test_binary_round_trip_and_text),
                                      cmocka_unit_test(test_binary_partial_header_and_rows)};
   return cmocka_run_group_tests(tests, NULL, NULL);
