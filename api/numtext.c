@@ -142,12 +142,71 @@ static int decimal_reads_back(double a, const decimal *q, int dist, double h) {
   return strtod(s, NULL) == a;
 }
 
+#if defined(__SIZEOF_INT128__)
+__extension__ typedef unsigned __int128 u128;
+
+/* The integer path (1e-5 <= a < 2^53 with a significand mp = 2^52 + m not a power of two):
+ * a = mp 2^q (q <= 0); the decimals that read back as a are those strictly inside
+ * (a - 2^(q-1), a + 2^(q-1)), the ends included when mp is even (ties go to the even
+ * significand). Scaled by 10^k0 (k0 = 17 - x0, x0 <= floor(log10 a) <= x0 + 1: 18 or 19
+ * digits, where at least one decimal always lies inside) the ends are (2 mp -+ 1) 10^k0 /
+ * 2^s with s = 1 - q: exact in 128 bits (2^54 10^22 < 2^128). The integers n_lo..n_hi inside
+ * are then thinned by 10 while a multiple of 10 remains (the shortest), and of those left
+ * the nearest to a is taken (exact: 2 mp 10^k0 / 2^s rounded half to even). 0 when a is out
+ * of its range. */
+static int integer_path(uint64_t mp, int q, int neg, char *buf) {
+  int E = q + 52; /* 2^E <= a < 2^(E+1) */
+  int x0 = (int)floor((double)E * 0.30102999566398120);
+  int k0 = 17 - x0, s = 1 - q;
+  if (q > 0 || k0 > 22) return 0;
+  u128 p10 = 1;
+  for (int i = 0; i < k0; i++)
+    p10 *= 10;
+  u128 lo = (u128)(2 * mp - 1) * p10, hi = (u128)(2 * mp + 1) * p10, c = (u128)(2 * mp) * p10;
+  u128 mask = ((u128)1 << s) - 1;
+  int odd = (int)(mp & 1);
+  uint64_t n_lo = (uint64_t)(lo >> s) + ((lo & mask) != 0 || odd);
+  uint64_t n_hi = (uint64_t)(hi >> s) - ((hi & mask) == 0 && odd);
+  int k = k0;
+  while (n_hi / 10 >= (n_lo + 9) / 10) {
+    n_lo = (n_lo + 9) / 10;
+    n_hi /= 10;
+    k--;
+  }
+  /* the nearest: c / (2^s 10^(k0 - k)), rounded half to even, kept within n_lo..n_hi */
+  uint64_t p = 1;
+  for (int i = k; i < k0; i++)
+    p *= 10;
+  u128 cq = c / p;
+  int rest = c % p != 0;
+  uint64_t n = (uint64_t)(cq >> s);
+  u128 f = cq & mask, half = (u128)1 << (s - 1);
+  if (f > half || (f == half && (rest || (n & 1)))) n++;
+  n = n < n_lo ? n_lo : n > n_hi ? n_hi : n;
+  decimal d;
+  char t[24];
+  int len = 0;
+  for (; n; n /= 10)
+    t[len++] = (char)('0' + n % 10);
+  for (int i = 0; i < len; i++)
+    d.d[i] = t[len - 1 - i];
+  d.p = len;
+  d.x = len - 1 - k;
+  return g_style(&d, neg, buf);
+}
+#endif
+
 int api_numtext(double v, char *buf) {
   if (!isfinite(v)) return snprintf(buf, API_NUMTEXT_MAX, "%.17g", v);
+  if (v == 0) return snprintf(buf, API_NUMTEXT_MAX, signbit(v) ? "-0" : "0");
   uint64_t u;
   memcpy(&u, &v, sizeof u);
   uint64_t e = u >> 52 & 0x7ff, m = u & ((UINT64_C(1) << 52) - 1);
   if (e == 0 || m == 0) return exact(v, buf);
+#if defined(__SIZEOF_INT128__)
+  int n = integer_path(m | UINT64_C(1) << 52, (int)e - 1075, (int)(u >> 63), buf);
+  if (n) return n;
+#endif
   /* One exact print of 17 digits D; the 16- and 15-digit nearest are its roundings. If the
    * 16-digit one does not read back, no shorter one does (symmetric interval). a is
    * (2^52 + m) ulps and D (as an integer) units of its last digit, so half an ulp is

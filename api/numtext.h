@@ -8,15 +8,21 @@
  * "9007199254740994". Not a finite number: the %.17g text ("nan", "-nan", "inf", "-inf"),
  * as before; callers that must not print those (JSON) test isfinite first.
  *
- * How: glibc's printf rounds exactly, so "%.15g" is the nearest 15-digit decimal. For a
- * normal double whose significand is not a power of two (the interval of decimals that read
- * back as v is then symmetric about v and narrower than half a 15-digit step):
- *   - if any decimal of at most 15 digits reads back as v, it is the nearest 15-digit one,
- *     and "%.15g" prints it with its trailing zeros dropped;
- *   - else if any 16-digit one does, the nearest does ("%.16g"); else "%.17g" always does.
- * Subnormals (fewer significant bits) and powers of two (the interval below v is half the
- * one above) take the exact path: for each precision p = 1..17 both p-digit decimals that
- * bracket v are tried, the nearest first. Every answer is checked with strtod. */
+ * How (three paths, every one exact):
+ * - 2^-16 <= |v| < 2^53 (most of a trajectory's values), significand not a power of two, a
+ *   compiler with 128-bit integers: integer arithmetic only (api/numtext.c integer_path):
+ *   the interval of decimals that read back as v, scaled by a power of ten, has exact
+ *   128-bit ends; the shortest integers inside and the nearest of them follow. ~100 ns.
+ * - other normal doubles whose significand is not a power of two: glibc's printf rounds
+ *   exactly, so "%.16e" gives the nearest 17 digits (the interval is then symmetric about v
+ *   and narrower than half a 15-digit step):
+ *   if any decimal of at most 15 digits reads back as v, it is the nearest 15-digit one;
+ *   else if any 16-digit one does, the nearest does; else the 17 digits do. The 16- and
+ *   15-digit nearest are roundings of the 17 digits, checked against half an ulp (strtod
+ *   when that cannot tell). ~600 ns.
+ * - zero, subnormals (fewer significant bits) and powers of two (the interval below v is
+ *   half the one above): for each precision p = 1..17 both p-digit decimals that bracket v
+ *   are tried with strtod, the nearest first. */
 #ifndef API_NUMTEXT_H
 #define API_NUMTEXT_H
 
