@@ -360,19 +360,14 @@ static void amplitudes(const sim_gust *g, int comp, double z, double *a) {
   }
 }
 
-/* Smallest K whose level interpolation keeps the rms relative amplitude error <= tol. */
-static int choose_levels(const sim_gust *g, double h0, double h1, double *err_out) {
-  int nmax = g->n_lines[0];
-  for (int j = 1; j < 3; j++)
-    if (g->n_lines[j] > nmax) nmax = g->n_lines[j];
+/* Smallest K whose level interpolation keeps the rms relative amplitude error <= tol; lv
+ * (3 (LEVEL_MAX + 1) nmax doubles, nmax the most lines of a component) then holds the
+ * amplitudes of the chosen K levels, lv[(l 3 + j) nmax + i] (what the tables are filled from).
+ * -1 if out of memory. */
+static int choose_levels(const sim_gust *g, double h0, double h1, int nmax, double *lv,
+                         double *err_out) {
   double *ex = malloc(sizeof(double) * (size_t)nmax * LEVEL_SAMPLES * 3);
-  double *lv = malloc(sizeof(double) * (size_t)nmax * (LEVEL_MAX + 1) * 3);
-  if (!ex || !lv) {
-    free(ex);
-    free(lv);
-    *err_out = 0.0;
-    return 1;
-  }
+  if (!ex) return -1;
   int span = h1 > h0 * 1.0001;
   for (int s = 0; s < LEVEL_SAMPLES; s++) {
     double z = span ? h0 * pow(h1 / h0, (s + 0.5) / LEVEL_SAMPLES) : h0;
@@ -407,62 +402,103 @@ static int choose_levels(const sim_gust *g, double h0, double h1, double *err_ou
         if (r > worst) worst = r;
       }
     }
-    if (worst <= LEVEL_TOL || !span) {
-      best = K;
-      best_err = worst;
-      break;
-    }
+    best = K;
     best_err = worst;
+    if (worst <= LEVEL_TOL || !span) break;
   }
   free(ex);
-  free(lv);
   *err_out = best_err;
   return best;
 }
 
-/* Fills group gi's tables (double accumulation, float storage). */
-static int fill_group(sim_gust *g, int gi) {
+/* Four doubles as one value (GCC/Clang vector extension, as v4f below). */
+typedef double v4d __attribute__((vector_size(32)));
+
+/* Fills group gi's tables from the levels' amplitudes lv (as choose_levels leaves them) and
+ * the unit circle cs (cos, sin of 2 pi k / nc, interleaved; nc a multiple of the group's n).
+ * Entry by entry: per component, the group's lines' cos(Omega xi_k + phi) (their index m k
+ * on the circle, rotated by the phase), then per level the sum of a c over the lines in line
+ * order, accumulated in double from 0 and stored as float, four levels at once: the same
+ * operations per value as line by line over the whole table (what this replaced: 51 passes
+ * over a 2.9 MB accumulator for the finest group), in one pass over the table. AVX2 where
+ * the CPU has it (element-wise IEEE operations, no contraction: the same numbers). */
+__attribute__((target_clones("avx2", "default"))) static int
+fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, int64_t nc) {
   gust_group *G = &g->grp[gi];
-  int n = G->n, K = g->n_lev;
-  double *acc = calloc((size_t)n * 4 * (size_t)K, sizeof(double));
-  double *ct = malloc(sizeof(double) * (size_t)n), *stb = malloc(sizeof(double) * (size_t)n);
-  int nmax = g->n_lines[0] > g->n_lines[1] ? g->n_lines[0] : g->n_lines[1];
-  if (g->n_lines[2] > nmax) nmax = g->n_lines[2];
-  double *a = malloc(sizeof(double) * (size_t)nmax * (size_t)K);
-  if (!acc || !ct || !stb || !a) {
-    free(acc);
-    free(ct);
-    free(stb);
-    free(a);
+  const int K = g->n_lev, Kp = (K + 3) & ~3;
+  const int64_t n = G->n, stride = nc / n;
+  int nmx = g->n_lines[0] > g->n_lines[1] ? g->n_lines[0] : g->n_lines[1];
+  if (g->n_lines[2] > nmx) nmx = g->n_lines[2];
+  /* per component: the group's lines (step m on the circle, phase cos/sin), amplitudes
+   * line-major */
+  int64_t *m = malloc(sizeof(int64_t) * 3 * (size_t)(nmx + 1));
+  double *ph = malloc(sizeof(double) * 6 * (size_t)(nmx + 1));
+  double *restrict cc = malloc(sizeof(double) * (size_t)(nmx + 1));
+  v4d *at = aligned_alloc(sizeof(v4d), sizeof(v4d) * 3 * (size_t)(nmx + 1) * (size_t)(Kp / 4));
+  if (!m || !ph || !cc || !at) {
+    free(m);
+    free(ph);
+    free(cc);
+    free(at);
     return -1;
   }
-  for (int k = 0; k < n; k++) {
-    double th = 2.0 * SIM_PI * k / n;
-    ct[k] = cos(th);
-    stb[k] = sin(th);
-  }
+  int ng[3];
   for (int j = 0; j < 3; j++) {
-    for (int l = 0; l < K; l++)
-      amplitudes(g, j, level_height(K, g->lev_h0, g->lev_h1, l), a + (size_t)l * nmax);
+    ng[j] = 0;
     for (int i = 0; i < g->n_lines[j]; i++) {
       const gust_line *L = &g->lines[j][i];
       if (L->group != gi) continue;
-      int64_t m = llround(L->omega / G->q); /* the omega is an exact multiple of q */
-      double cp = cos(L->phase), sp = sin(L->phase);
-      for (int k = 0; k < n; k++) {
-        int64_t idx = (m * k) & G->mask;
-        double c = ct[idx] * cp - stb[idx] * sp; /* cos(Omega xi_k + phi) */
-        for (int l = 0; l < K; l++)
-          acc[((size_t)k * K + l) * 4 + j] += a[(size_t)l * nmax + i] * c;
-      }
+      const size_t r = (size_t)j * (nmx + 1) + ng[j];
+      m[r] = llround(L->omega / G->q) * stride; /* the omega is an exact multiple of q */
+      ph[2 * r] = cos(L->phase);
+      ph[2 * r + 1] = sin(L->phase);
+      for (int b = 0; b < Kp / 4; b++)
+        for (int q = 0; q < 4; q++) {
+          int l = 4 * b + q;
+          at[r * (Kp / 4) + b][q] = l < K ? lv[((size_t)l * 3 + j) * nmax + i] : 0.0;
+        }
+      ng[j]++;
     }
   }
-  for (size_t k = 0; k < (size_t)n * 4 * (size_t)K; k++)
-    G->val[k] = (float)acc[k];
-  free(acc);
-  free(ct);
-  free(stb);
-  free(a);
+  const int nb = Kp / 4;
+  for (int64_t k = 0; k < n; k++) {
+    float *e = G->val + (size_t)k * 4 * (size_t)K;
+    for (int j = 0; j < 3; j++) {
+      const size_t r0 = (size_t)j * (nmx + 1);
+      const int64_t *restrict mj = m + r0;
+      const double *restrict pj = ph + 2 * r0;
+      for (int i = 0; i < ng[j]; i++) { /* (m k mod n) (nc / n): its place on the circle */
+        const double *u = cs + 2 * ((mj[i] * k) & (nc - 1));
+        cc[i] = u[0] * pj[2 * i] - u[1] * pj[2 * i + 1];
+      }
+      const v4d *a = at + r0 * (size_t)nb;
+      int b = 0;
+      for (; b + 2 <= nb; b += 2) { /* two blocks of four levels per pass over the lines */
+        v4d t0 = {0.0, 0.0, 0.0, 0.0}, t1 = t0;
+        for (int i = 0; i < ng[j]; i++) {
+          t0 += a[(size_t)i * nb + b] * cc[i];
+          t1 += a[(size_t)i * nb + b + 1] * cc[i];
+        }
+        for (int q = 0; q < 4; q++) {
+          e[4 * (4 * b + q) + j] = (float)t0[q];
+          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = (float)t1[q];
+        }
+      }
+      if (b < nb) {
+        v4d t0 = {0.0, 0.0, 0.0, 0.0};
+        for (int i = 0; i < ng[j]; i++)
+          t0 += a[(size_t)i * nb + b] * cc[i];
+        for (int q = 0; q < 4 && 4 * b + q < K; q++)
+          e[4 * (4 * b + q) + j] = (float)t0[q];
+      }
+    }
+    for (int l = 0; l < K; l++)
+      e[4 * l + 3] = 0.0f;
+  }
+  free(m);
+  free(ph);
+  free(cc);
+  free(at);
   return 0;
 }
 
@@ -600,7 +636,15 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
   if (g->lev_h1 < g->lev_h0) g->lev_h1 = g->lev_h0;
   g->n_lev = 1;
   if (type) {
-    n_lev = choose_levels(g, g->lev_h0, g->lev_h1, &g->level_error);
+    int nmax = nl[0] > nl[1] ? nl[0] : nl[1];
+    if (nl[2] > nmax) nmax = nl[2];
+    double *lv = malloc(sizeof(double) * (size_t)nmax * (LEVEL_MAX + 1) * 3);
+    n_lev = lv ? choose_levels(g, g->lev_h0, g->lev_h1, nmax, lv, &g->level_error) : -1;
+    if (n_lev < 1) {
+      free(lv);
+      sim_gust_free(g);
+      return sim_error_set(err, SIM_ENOMEM, 0, "wind.turbulence", "out of memory");
+    }
     g->n_lev = n_lev;
     for (int gi = 0; gi < N_GROUPS; gi++) {
       if (!grp[gi].n) continue;
@@ -611,15 +655,30 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
           if (g->lines[j][i].group == gi) g->lines[j][i].group = g->n_groups;
       g->n_groups++;
     }
-    for (int gi = 0; gi < g->n_groups; gi++) {
+    /* one unit circle for every group: cos, sin of 2 pi k / nc at the largest group's size
+     * (the smaller groups' entries are every (nc / n)th, the same numbers: powers of two) */
+    int64_t nc = 1;
+    for (int gi = 0; gi < g->n_groups; gi++)
+      if (g->grp[gi].n > nc) nc = g->grp[gi].n;
+    double *cs = malloc(sizeof(double) * 2 * (size_t)nc);
+    for (int64_t k = 0; cs && k < nc; k++) {
+      double th = 2.0 * SIM_PI * (double)k / (double)nc;
+      cs[2 * k] = cos(th);
+      cs[2 * k + 1] = sin(th);
+    }
+    int bad = !cs;
+    for (int gi = 0; !bad && gi < g->n_groups; gi++) {
       gust_group *G = &g->grp[gi];
       size_t bytes = sizeof(float) * 4 * (size_t)G->n * (size_t)n_lev;
       G->val = malloc(bytes);
-      if (!G->val || !is_pow2_ok(G->n) || fill_group(g, gi)) {
-        sim_gust_free(g);
-        return sim_error_set(err, SIM_ENOMEM, 0, "wind.turbulence", "out of memory");
-      }
+      bad = !G->val || !is_pow2_ok(G->n) || fill_group(g, gi, nmax, lv, cs, nc);
       g->table_bytes += bytes;
+    }
+    free(cs);
+    free(lv);
+    if (bad) {
+      sim_gust_free(g);
+      return sim_error_set(err, SIM_ENOMEM, 0, "wind.turbulence", "out of memory");
     }
   }
 

@@ -11,6 +11,7 @@
  *              3% of sigma^2 ("standard") and of sigma^2 / 2 ("seed000_as_printed")
  */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -369,6 +370,69 @@ static void test_tables_match_direct_sum(void **state) {
   }
 }
 
+/* FNV-1a of the table path's values at 4000 fixed points (x, y, z, t) and of the cached
+ * path over 2000 calls of 12 nodes: what pins the tables (and the cached path) bit for bit. */
+static uint64_t field_hash(const sim_gust *g) {
+  uint64_t h = 1469598103934665603u;
+  sim_rng r;
+  sim_rng_seed(&r, 11);
+  double v[36];
+  for (int k = 0; k < 4000; k++) {
+    double p[3] = {-2000.0 + 4000.0 * sim_rng_uniform(&r), -500.0 + 1000.0 * sim_rng_uniform(&r),
+                   -10.0 + 1070.0 * sim_rng_uniform(&r)};
+    sim_gust_eval(g, 700.0 * sim_rng_uniform(&r), p, v);
+    for (int j = 0; j < 3; j++) {
+      uint64_t b;
+      memcpy(&b, v + j, sizeof b);
+      for (int q = 0; q < 8; q++)
+        h = (h ^ ((b >> (8 * q)) & 0xffu)) * 1099511628211u;
+    }
+  }
+  double *cache = calloc(sim_gust_cache_size(g, 12) + 1, sizeof(double)), pos[36];
+  sim_gust_cache_reset(cache);
+  for (int s = 0; s < 2000; s++) {
+    double t = 0.004 * s;
+    for (int n = 0; n < 12; n++) {
+      pos[3 * n] = 40.0 * n + 2.0 * t;
+      pos[3 * n + 1] = 5.0 * n;
+      pos[3 * n + 2] = 30.0 * n + 3.0 * sin(t + n);
+    }
+    memset(v, 0, sizeof v);
+    sim_gust_add_cached(g, cache, t, 12, pos, v);
+    for (int j = 0; j < 36; j++) {
+      uint64_t b;
+      memcpy(&b, v + j, sizeof b);
+      for (int q = 0; q < 8; q++)
+        h = (h ^ ((b >> (8 * q)) & 0xffu)) * 1099511628211u;
+    }
+  }
+  free(cache);
+  return h;
+}
+
+/* The tables are pinned bit for bit to what the line-by-line fill (before session 6's
+ * entry-by-entry fill) gave, for von Karman with 11 levels (3 groups) and Dryden: a change
+ * of the fill's order of operations, of the layout or of the cached path shows here. A
+ * deliberate change of the field must re-pin these values (and say why); a different libm
+ * (cos, sin, pow) would change them too. */
+static void test_tables_pinned(void **state) {
+  (void)state;
+  const uint64_t pinned[2] = {0xaee8fd1dd911bc55u, 0xd4d87c8941f85f58u};
+  uint64_t h[2];
+  for (int mi = 0; mi < 2; mi++) {
+    sim_wind_def w = vk_wind(10.0);
+    if (mi) w.turbulence.model = SIM_TURB_DRYDEN;
+    sim_gust *g = make(&w, 1);
+    h[mi] = field_hash(g);
+    print_message("%s: field hash 0x%016llx (pinned 0x%016llx)\n",
+                  sim_turbulence_model_names[w.turbulence.model], (unsigned long long)h[mi],
+                  (unsigned long long)pinned[mi]);
+    sim_gust_free(g);
+  }
+  assert_true(h[0] == pinned[0]);
+  assert_true(h[1] == pinned[1]);
+}
+
 /* User overrides: constant intensities and scale lengths need one level, and the
  * std follows the given intensity; the number of bands changes the line count. */
 static void test_overrides(void **state) {
@@ -717,6 +781,7 @@ int main(void) {
       cmocka_unit_test(test_dryden_rms_and_shape),
       cmocka_unit_test(test_seeds),
       cmocka_unit_test(test_tables_match_direct_sum),
+      cmocka_unit_test(test_tables_pinned),
       cmocka_unit_test(test_overrides),
       cmocka_unit_test(test_deterministic_gusts),
       cmocka_unit_test(test_series),
