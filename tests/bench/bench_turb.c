@@ -17,9 +17,12 @@
  * call): the difference is the turbulence's cost per derivative call. TURBULENCE -1 makes
  * no call (the prescribed motion's own cost, to subtract).
  *
- * usage: bench_turb wall DT_S|auto REPS DURATION_S [INTEGRATOR]
- * Wall clock, in this one invocation: REPS interleaved pairs of runs with and without the
- * turbulence; per-run wall, min and median of each and of the per-pair ratio, the load.
+ * usage: bench_turb wall REPS DURATION_S DT_S|auto[:INTEGRATOR]...
+ * Wall clock, in this one invocation: REPS rounds, each running every step given (e.g.
+ * 0.001 auto 0.01:ros2 0.02:ros2) with and without the turbulence (the order of the pair
+ * alternating between rounds); per step the min and median of each and of the per-pair
+ * ratio, in wall time and in the thread's CPU time (less disturbed by other processes on a
+ * loaded machine), the load before and after.
  */
 #include <math.h>
 #include <stdio.h>
@@ -134,44 +137,78 @@ static void min_median(double *v, int n, double *mn, double *med) {
   *med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-static int wall(int argc, char **argv) {
-  if (argc != 5 && argc != 6) {
-    fprintf(stderr, "usage: bench_turb wall DT_S|auto REPS DURATION_S [INTEGRATOR]\n");
-    return 2;
-  }
-  int reps = atoi(argv[3]);
-  if (reps < 1 || reps > 50) reps = 5;
-  const double duration = atof(argv[4]);
-  double with[50], without[50], ratio[50];
-  printf("load (/proc/loadavg) before: %s\n", support_loadavg());
-  for (int i = 0; i < reps; i++)
-    for (int turb = 1; turb >= 0; turb--) {
-      api_scenario *sc = scenario(argv[2], turb, duration, argc > 5 ? argv[5] : NULL);
-      cJSON *sum = NULL;
-      sim_error err;
-      double t0 = now();
-      int rc = api_run(sc, NULL, &sum, &err);
-      double w = now() - t0;
-      api_scenario_free(sc);
-      cJSON_Delete(sum);
-      if (rc) {
-        fprintf(stderr, "run failed: %s: %s\n", err.where, err.message);
-        return 1;
-      }
-      (turb ? with : without)[i] = w;
-      printf("rep %d %s turbulence: %.3f s\n", i + 1, turb ? "with   " : "without", w);
-    }
+#define WALL_MAX_REPS  50
+#define WALL_MAX_STEPS 8
+
+static double cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* One run of the example (trajectories off): its wall and CPU time (s); -1 if it failed. */
+static int wall_run(const char *dt, int turb, double duration, const char *integrator, double *w,
+                    double *cpu) {
+  api_scenario *sc = scenario(dt, turb, duration, integrator);
+  cJSON *sum = NULL;
+  sim_error err;
+  double t0 = now(), c0 = cpu_now();
+  int rc = api_run(sc, NULL, &sum, &err);
+  *w = now() - t0;
+  *cpu = cpu_now() - c0;
+  api_scenario_free(sc);
+  cJSON_Delete(sum);
+  if (rc) fprintf(stderr, "run failed: %s: %s\n", err.where, err.message);
+  return rc ? -1 : 0;
+}
+
+/* min and median of with / without and of their per-pair ratio, as one line */
+static void wall_line(const char *what, double *with, double *without, int reps) {
+  double ratio[WALL_MAX_REPS], a, am, b, bm, r, rm;
   for (int i = 0; i < reps; i++)
     ratio[i] = with[i] / without[i];
-  double a, am, b, bm, r, rm;
   min_median(with, reps, &a, &am);
   min_median(without, reps, &b, &bm);
   min_median(ratio, reps, &r, &rm);
-  printf("LAR turbulent, dt %s, %g s, %d interleaved pairs: with %.3f s min %.3f median, without "
-         "%.3f min %.3f median; turbulence %+.1f%% (min/min), per-pair %+.1f%% min %+.1f%% "
-         "median\n",
-         argv[2], duration, reps, a, am, b, bm, 100.0 * (a / b - 1.0), 100.0 * (r - 1.0),
+  printf("  %s: with %.3f s min %.3f median, without %.3f min %.3f median: turbulence %+.1f%% "
+         "(min/min) %+.1f%% (median/median); per-pair %+.1f%% min %+.1f%% median\n",
+         what, a, am, b, bm, 100.0 * (a / b - 1.0), 100.0 * (am / bm - 1.0), 100.0 * (r - 1.0),
          100.0 * (rm - 1.0));
+}
+
+static int wall(int argc, char **argv) {
+  if (argc < 5 || argc - 4 > WALL_MAX_STEPS) {
+    fprintf(stderr,
+            "usage: bench_turb wall REPS DURATION_S DT_S|auto[:INTEGRATOR]... (at most %d)\n",
+            WALL_MAX_STEPS);
+    return 2;
+  }
+  int reps = atoi(argv[2]);
+  if (reps < 1 || reps > WALL_MAX_REPS) reps = 5;
+  const double duration = atof(argv[3]);
+  const int ns = argc - 4;
+  char dt[WALL_MAX_STEPS][32];
+  const char *integ[WALL_MAX_STEPS];
+  static double w[2][WALL_MAX_STEPS][WALL_MAX_REPS], c[2][WALL_MAX_STEPS][WALL_MAX_REPS];
+  for (int s = 0; s < ns; s++) {
+    snprintf(dt[s], sizeof dt[s], "%s", argv[4 + s]);
+    char *colon = strchr(dt[s], ':');
+    integ[s] = colon ? argv[4 + s] + (colon - dt[s]) + 1 : NULL;
+    if (colon) *colon = 0;
+  }
+  printf("load (/proc/loadavg) before: %s\n", support_loadavg());
+  for (int i = 0; i < reps; i++)
+    for (int s = 0; s < ns; s++)
+      for (int q = 0; q < 2; q++) {
+        const int turb = (q + i) % 2 == 0; /* with first in even rounds, without first in odd */
+        if (wall_run(dt[s], turb, duration, integ[s], &w[turb][s][i], &c[turb][s][i])) return 1;
+      }
+  for (int s = 0; s < ns; s++) {
+    printf("LAR turbulent, %s, dt %s, %g s, %d rounds:\n", integ[s] ? integ[s] : "rk4", dt[s],
+           duration, reps);
+    wall_line("wall", w[1][s], w[0][s], reps);
+    wall_line("CPU ", c[1][s], c[0][s], reps);
+  }
   printf("load (/proc/loadavg) after: %s\n", support_loadavg());
   return 0;
 }
