@@ -1,6 +1,7 @@
 /* api/checks.c - warnings about a scenario before it runs (see checks.h). */
 #include "api/checks.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -57,6 +58,20 @@ int api_scenario_warnings(const api_scenario *sc, double rows, double values_per
     char hint[400];
     sim_run_hint(m, run, hint, sizeof hint);
     add(warnings, "dt-above-estimate", hint, NULL, -1);
+  }
+  const double tc = sc->has_control ? sc->control.control_dt_s : 0.0;
+  if (!run->dt_auto && tc > 0.0 && run->dt_s > 0.0) {
+    double n = tc / run->dt_s;
+    if (fabs(n - round(n)) > 1e-9 * n) { /* the update period rounds up to whole steps */
+      char msg[300];
+      double up = ceil(n - 1e-9) * run->dt_s;
+      snprintf(msg, sizeof msg,
+               "control.control_dt_s (%g s) is not a whole number of steps of dt_s (%g s): the "
+               "controller updates every %g s and its winches stop for the rest; use dt_s "
+               "\"auto\" (it divides the control period) or a dt_s that divides it",
+               tc, run->dt_s, up);
+      add(warnings, "control-period-steps", msg, NULL, -1);
+    }
   }
   int rc = 0;
   if (sc->initial == API_INITIAL_AS_GIVEN) rc = slack_at_start(m, warnings);

@@ -65,7 +65,7 @@ static cJSON *stats_json(const sim_stats *s, const char *unit, double f) {
 
 /* Summary metrics: control (000 eq 22, Fig. 7), winch tensions and power, leash pull
  * (000 Table 5), motion reduction aerostat -> receiver (001 Table 3). */
-static void add_metrics(cJSON *out, const api_scenario *sc, const sim_model *m, const sim_data *d,
+static void add_metrics(cJSON *out, const api_scenario *sc, const sim_model *m,
                         const sim_channels *ch, const sim_stats *stats, const api_session *act) {
   char name[160];
   if (act->ctl) {
@@ -95,7 +95,7 @@ static void add_metrics(cJSON *out, const api_scenario *sc, const sim_model *m, 
       cJSON *w = cJSON_AddObjectToObject(jw, m->lines[l].name);
       const double *L0 = sim_control_target_lengths(act->ctl, 0);
       if (L0) cJSON_AddNumberToObject(w, "length_target_m", L0[j]);
-      cJSON_AddNumberToObject(w, "length_end_m", d->line_length[l]);
+      cJSON_AddNumberToObject(w, "length_end_m", sim_control_winch_length(act->ctl, j));
       snprintf(name, sizeof name, "%s.tension_a", m->lines[l].name);
       int k = find_channel(ch, name);
       if (k >= 0) {
@@ -340,7 +340,7 @@ int api_run(const api_scenario *sc, const api_run_sink *sink, cJSON **summary, s
     rc = sim_error_set(err, SIM_ENOMEM, rep.t_end_s, "", "out of memory for the run's statistics");
     goto done;
   }
-  add_metrics(out, sc, m, d, ch, stats, ss);
+  add_metrics(out, sc, m, ch, stats, ss);
   *summary = out;
   out = NULL;
   rc = 0;

@@ -337,6 +337,7 @@ int api_scenario_parse(const char *text, size_t len, api_scenario **out, api_err
     s->trajectory = si.trajectory;
   }
   if (rf[R_CTRL]) scn_control(&c, rf[R_CTRL], s, points_ok);
+  if (s->has_control) s->run.period_s = s->control.control_dt_s; /* the automatic step divides it */
   if (rf[R_EVENTS]) scn_events(&c, rf[R_EVENTS], s);
   if (rf[R_SAFETY]) {
     const cJSON *sf[8];

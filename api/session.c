@@ -24,6 +24,13 @@ static int act_step(void *a, const sim_model *m, sim_data *d, double dt, sim_err
   return s->ctl ? sim_control_step(m, s->ctl, d, dt, err) : 0;
 }
 
+static int act_after_step(void *a, const sim_model *m, sim_data *d, double dt, sim_error *err) {
+  (void)dt;
+  (void)err;
+  api_session *s = a;
+  return s->ctl ? sim_control_after_step(m, s->ctl, d) : 0;
+}
+
 static void act_sample(void *a, const sim_model *m, const sim_data *d, double *extra) {
   api_session *s = a;
   if (s->ctl) sim_control_channel_values(m, s->ctl, d, extra);
@@ -171,7 +178,8 @@ int api_session_run(api_session *s, double duration_s, void *user,
                          .on_progress = on_progress ? out_progress : NULL,
                          .actuator = s,
                          .before_step = s->ctl ? act_step : NULL,
-                         .before_sample = act_sample};
+                         .before_sample = act_sample,
+                         .after_step = s->ctl ? act_after_step : NULL};
   return sim_run(s->m, s->d, s->ch, &cfg, &hooks, s->row, s->stats, rep, err);
 }
 

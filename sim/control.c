@@ -27,7 +27,10 @@ struct sim_control {
   double *eq_y; /* equilibrium positions of the initial target (3 n_free) */
   /* run state */
   double t_next;                           /* time of the next control update (s) */
+  double t_stop;                           /* end of the current period: the winches stop (s) */
   double v[SIM_CONTROL_MAX_WINCHES];       /* winch speeds over the current period (m/s) */
+  double len[SIM_CONTROL_MAX_WINCHES];     /* the winches' line lengths L_j at d->t (m) */
+  double len_end[SIM_CONTROL_MAX_WINCHES]; /* L_j at the end of the step under way (m) */
   double integ[SIM_CONTROL_MAX_WINCHES];   /* int e dt (m s) */
   double dl[SIM_CONTROL_MAX_WINCHES];      /* the PID's last dL_j (m) */
   double held[SIM_CONTROL_MAX_WINCHES];    /* dL_j when the PID went off, faded out (m) */
@@ -309,6 +312,7 @@ void sim_control_start(sim_control *c, const sim_model *m, sim_data *d, int at_e
     double L = c->n_targets && c->def.lengths_from_target ? c->lengths[0][j] : c->given_len[j];
     if (c->n_targets && !c->def.lengths_from_target) c->lengths[0][j] = L;
     sim_data_set_line_length(m, d, c->def.winches[j].line, L);
+    c->len[j] = c->len_end[j] = d->line_length[c->def.winches[j].line];
     c->v[j] = c->integ[j] = c->e[j] = c->dl[j] = c->held[j] = 0.0;
     c->sat[j] = 0;
   }
@@ -316,7 +320,7 @@ void sim_control_start(sim_control *c, const sim_model *m, sim_data *d, int at_e
     memcpy(d->y, c->eq_y, sizeof(double) * 3 * (size_t)m->n_free);
     memset(d->y + 3 * m->n_free, 0, sizeof(double) * 3 * (size_t)m->n_free);
   }
-  c->t_next = d->t;
+  c->t_next = c->t_stop = d->t;
   c->pid_was_on = -1;
   memset(&c->metrics, 0, sizeof c->metrics);
   c->metrics.start_s = c->metrics_start;
@@ -329,10 +333,13 @@ static const double *node_pos(const sim_model *m, const sim_data *d, int n) {
 }
 
 /* Axial force of the winch line's bottom element from the current state (N). */
-static double winch_tension(const sim_model *m, const sim_data *d, int line) {
+/* Axial force of the line's bottom element (N) with the line at length L_m (the winch's
+ * length at d->t; d may hold the step's mean length, sim_control_step). */
+static double winch_tension(const sim_model *m, const sim_data *d, int line, double L_m) {
   const sim_element *el = &d->elements[m->line_elem0[line]];
   const double *pa = node_pos(m, d, el->a), *pb = node_pos(m, d, el->b);
-  double l = dist(pa, pb), strain = (l - el->lu) * el->inv_lu;
+  const double s = L_m / d->line_length[line];
+  double l = dist(pa, pb), strain = (l - el->lu * s) * (el->inv_lu / s);
   return strain > 0.0 ? el->ea * strain : 0.0;
 }
 
@@ -365,7 +372,7 @@ int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt,
   const double t = d->t;
   if (t >= c->t_next - 1e-9 * dt) {
     const double tc = c->def.control_dt_s > 0.0 ? c->def.control_dt_s : dt;
-    c->t_next = t + tc;
+    c->t_next = c->t_stop = t + tc;
     const int on = pid_on(c, t);
     if (on != c->pid_was_on) {
       /* bumpless switch-off: the last correction fades out with 1 - s over the open-loop
@@ -418,7 +425,7 @@ int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt,
     for (int j = 0; j < c->nw; j++) {
       const sim_winch_def *w = &c->def.winches[j];
       const double *pw = node_pos(m, d, c->winch_node[j]);
-      double L = d->line_length[w->line];
+      double L = c->len[j];
       double lnom = nominal_length(c, pw, j, t + tc);
       double cmd = lnom;
       if (c->n_targets) {
@@ -439,7 +446,7 @@ int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt,
           cmd += c->held[j] * (1.0 - ramp((t + tc - c->held_t0) / (c->held_t1 - c->held_t0)));
         }
       }
-      double vel = (cmd - L) / tc, T = winch_tension(m, d, w->line);
+      double vel = (cmd - L) / tc, T = winch_tension(m, d, w->line, L);
       if (d->n_breaks && d->line_broken[w->line]) { /* its line broke: the winch stops */
         vel = 0.0;
         c->integ[j] = 0.0;
@@ -470,14 +477,34 @@ int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt,
     }
     c->metrics.updates++;
   }
+  /* The winch runs at v_j until the period ends (t_stop), then holds: over this step it runs
+   * for a = min(dt, t_stop - t), so L_j(t + dt) = L_j + v_j a. The line keeps, over the step,
+   * the mean of that ramp, L_j + v_j (a - a^2 / (2 dt)) (the midpoint of a full ramp: second
+   * order in dt, where holding the start or end value is first order and shifts the winch's
+   * phase by dt/2); sim_control_after_step sets L_j(t + dt) at the step's end. */
+  const double a = fmax(0.0, fmin(dt, c->t_stop - t));
   for (int j = 0; j < c->nw; j++) {
-    if (c->v[j] == 0.0) continue;
     int l = c->def.winches[j].line;
-    double L = d->line_length[l] + c->v[j] * dt;
-    if (L < 1e-3 * m->lines[l].length_m) L = 1e-3 * m->lines[l].length_m; /* never <= 0 */
-    sim_data_set_line_length(m, d, l, L);
+    const double lmin = 1e-3 * m->lines[l].length_m; /* never <= 0 */
+    double v = c->v[j];
+    c->len_end[j] = fmax(c->len[j] + v * a, lmin);
+    double mean = fmax(c->len[j] + v * (a - 0.5 * a * a / dt), lmin);
+    if (mean != d->line_length[l]) sim_data_set_line_length(m, d, l, mean);
   }
   return 0;
+}
+
+int sim_control_after_step(const sim_model *m, sim_control *c, sim_data *d) {
+  for (int j = 0; j < c->nw; j++) {
+    int l = c->def.winches[j].line;
+    c->len[j] = c->len_end[j];
+    if (c->len[j] != d->line_length[l]) sim_data_set_line_length(m, d, l, c->len[j]);
+  }
+  return 0;
+}
+
+double sim_control_winch_length(const sim_control *c, int j) {
+  return j >= 0 && j < c->nw ? c->len[j] : 0.0;
 }
 
 int sim_control_channel_count(const sim_control *c) {
@@ -503,8 +530,8 @@ void sim_control_channel_values(const sim_model *m, const sim_control *c, const 
   if (c->n_targets) sim_control_target_at(c, d->t, pd);
   for (int j = 0; j < c->nw; j++) {
     int l = c->def.winches[j].line;
-    double T = winch_tension(m, d, l);
-    out[N_PER_WINCH * j] = d->line_length[l];
+    double T = winch_tension(m, d, l, c->len[j]);
+    out[N_PER_WINCH * j] = c->len[j];
     out[N_PER_WINCH * j + 1] = c->v[j];
     out[N_PER_WINCH * j + 2] = T * c->v[j];
     out[N_PER_WINCH * j + 3] = c->n_targets
@@ -532,6 +559,13 @@ const sim_control_metrics *sim_control_get_metrics(const sim_control *c) {
 int sim_control_hook_step(void *control, const sim_model *m, sim_data *d, double dt,
                           sim_error *err) {
   return sim_control_step(m, control, d, dt, err);
+}
+
+int sim_control_hook_after_step(void *control, const sim_model *m, sim_data *d, double dt,
+                                sim_error *err) {
+  (void)dt;
+  (void)err;
+  return sim_control_after_step(m, control, d);
 }
 
 void sim_control_hook_sample(void *control, const sim_model *m, const sim_data *d, double *extra) {

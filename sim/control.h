@@ -181,9 +181,17 @@ void sim_control_start(sim_control *c, const sim_model *m, sim_data *d, int at_e
  * winch order (m); NULL if k is out of range or there is no target. */
 const double *sim_control_target_lengths(const sim_control *c, int k);
 
-/* Before each integration step of dt at d->t: control update when due, then the winches
- * advance their lines by v dt. Returns 0. */
+/* Before each integration step of dt at d->t: control update when due, then the winch lines
+ * get the mean of their length ramp over the step (the winch runs at v_j until the control
+ * period ends, then holds). Returns 0. */
 int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt, sim_error *err);
+
+/* After the step (d->t advanced): the winch lines get their lengths at the step's end, so that
+ * samples, tensions and the next update see L_j(t). Returns 0. */
+int sim_control_after_step(const sim_model *m, sim_control *c, sim_data *d);
+
+/* Winch j's line length L_j at the data's time (m) (the controller's own value). */
+double sim_control_winch_length(const sim_control *c, int j);
 
 /* Channels: names, units, and the values at the data's current state (call after
  * sim_update_outputs). Per winch (by line name): length (m), speed (m/s), power (W),
@@ -197,6 +205,8 @@ void sim_control_channel_values(const sim_model *m, const sim_control *c, const 
 
 /* Adaptors with the signatures of sim_run_hooks.before_step / before_sample (actuator = a
  * sim_control *). */
+int sim_control_hook_after_step(void *control, const sim_model *m, sim_data *d, double dt,
+                                sim_error *err);
 int sim_control_hook_step(void *control, const sim_model *m, sim_data *d, double dt,
                           sim_error *err);
 void sim_control_hook_sample(void *control, const sim_model *m, const sim_data *d, double *extra);

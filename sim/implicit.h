@@ -3,11 +3,13 @@
  *
  * DESIGN (docs/model.md §25)
  * ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999, SIAM J. Sci. Comput. 20(4)), a two-stage
- * Rosenbrock method with gamma = 1 + 1/sqrt(2):
+ * Rosenbrock method, here with gamma = 1 - 1/sqrt(2) (their 1 + 1/sqrt(2) damps resolved
+ * oscillations ~5% per cycle at omega h = 0.25; docs/model.md §25):
  *   W k1 = f(t, y)
  *   W k2 = f(t + h, y + h k1) - 2 k1
  *   y(t + h) = y + 3/2 h k1 + 1/2 h k2,        W = I - gamma h A
- * It is second order for ANY matrix A (a W-method), and L-stable when A is the Jacobian.
+ * It is second order for ANY matrix A (a W-method), and L-stable when A is the Jacobian
+ * (gamma = 1 +- 1/sqrt(2)).
  * A here holds the part of the Jacobian that makes the tethers stiff: for every taut element,
  * d(force)/d(position) = -K_e and d(force)/d(velocity) = -C_e with
  *   K_e = EA/l_u q q^T + N/l (I - q q^T)   (material and geometric stiffness, N/m)
@@ -29,7 +31,7 @@
 
 #include "sim/model.h"
 
-#define SIM_ROS2_GAMMA 1.7071067811865475 /* 1 + 1/sqrt(2) (-) */
+#define SIM_ROS2_GAMMA 0.29289321881345248 /* 1 - 1/sqrt(2) (-) */
 #define SIM_ROS2_REFACTOR                                                                          \
   8 /* steps one W serves while every element is taut (-): a W-method keeps its order with any     \
        matrix; the tensions and directions it holds are then at most 7 steps old */

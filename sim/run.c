@@ -298,17 +298,18 @@ static int guard_check(const sim_model *m, sim_data *d, const sim_run_config *cf
 }
 
 /* The automatic step (sim/run.h): dt_safety x the bound over omega_max at d's state, at most
- * SIM_DT_AUTO_MAX, shortened so that output_dt_s is a whole number of steps. */
+ * SIM_DT_AUTO_MAX, shortened so that period_s (else output_dt_s) is a whole number of steps. */
 static double choose_dt(const sim_model *m, sim_data *d, const sim_run_config *cfg, sim_omega *g,
                         double wlimit, int n_iter, sim_run_report *rep) {
   double w = sim_omega_estimate(m, d, g, n_iter);
   double safety = cfg->dt_safety > 0.0 && cfg->dt_safety < 1.0 ? cfg->dt_safety : 0.8;
   const double dmax = cfg->integrator->implicit ? SIM_DT_AUTO_MAX_IMPLICIT : SIM_DT_AUTO_MAX;
   double dt = w > 0.0 ? fmin(safety * wlimit / w, dmax) : dmax;
-  if (cfg->output_dt_s > 0.0) {
-    double n = ceil(cfg->output_dt_s / dt * (1.0 - 1e-12));
+  const double per = cfg->period_s > 0.0 ? cfg->period_s : cfg->output_dt_s;
+  if (per > 0.0) {
+    double n = ceil(per / dt * (1.0 - 1e-12));
     if (n < 1.0) n = 1.0;
-    dt = cfg->output_dt_s / n;
+    dt = per / n;
   }
   for (int l = 0; l < m->n_lines; l++)
     g->len_ref[l] = d->line_length[l];
@@ -405,6 +406,10 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
       }
       d->t = t0 + step * dt; /* no drift from repeated addition */
       rep->steps++;
+      if (hooks && hooks->after_step) {
+        rc = hooks->after_step(hooks->actuator, m, d, dt, err);
+        if (rc) goto out;
+      }
       double sum = 0.0;
       for (int i = 0; i < ns; i++)
         sum += d->y[i];

@@ -95,6 +95,9 @@ typedef struct sim_run_config {
                              dt = dt_safety x bound / omega_max, at most SIM_DT_AUTO_MAX, shortened to
                              divide output_dt_s */
   double dt_safety;        /* fraction of the stability bound the automatic step uses (-), (0, 1) */
+  double period_s;         /* a period the automatic step divides (s), e.g. the winch control
+                              period, so that updates fall on steps; 0 = none (then dt divides
+                              output_dt_s) */
   int guard_every;         /* steps between estimates of omega_max for the bounded-instability guard
                               (sim/stepguard.h), a multiple of check_every; 0 = no guard */
   double stats_start_s;    /* the statistics count samples at t >= this (s); < 0 = default:
@@ -118,6 +121,9 @@ typedef struct sim_run_hooks {
   void *actuator;
   int (*before_step)(void *actuator, const sim_model *m, sim_data *d, double dt, sim_error *err);
   void (*before_sample)(void *actuator, const sim_model *m, const sim_data *d, double *extra);
+  /* After every step (d->t advanced), before the checks and samples; may change line lengths;
+   * nonzero fails the run. NULL = none. */
+  int (*after_step)(void *actuator, const sim_model *m, sim_data *d, double dt, sim_error *err);
 } sim_run_hooks;
 
 typedef struct sim_run_report {

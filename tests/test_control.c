@@ -92,7 +92,8 @@ static void run_lar(const sim_system_def *def, const sim_control_def *cd, double
                          .on_sample = on_sample,
                          .actuator = c,
                          .before_step = sim_control_hook_step,
-                         .before_sample = sim_control_hook_sample};
+                         .before_sample = sim_control_hook_sample,
+                         .after_step = sim_control_hook_after_step};
   sim_run_report rep;
   rc = sim_run(m, d, ch, &cfg, &hooks, row, st, &rep, &err);
   if (rc) print_message("%s: %s\n", err.where, err.message);

@@ -123,7 +123,7 @@ static void test_ros2_rewind_refactors(void **state) {
   support_build(&def, &m, &d1);
   d2 = sim_data_create(m);
   for (int k = 0; k < 3 * m->n_free; k++) /* another (still taut) state for the first factor */
-    d1->y[k] += 2.0 * sin(1.3 * k);
+    d1->y[k] += 0.5 * sin(1.3 * k);
   assert_int_equal(sim_integrator_ros2.step(m, d1, 0.01), 0);
   assert_int_equal(d1->n_slack, 0);
   sim_data_reset(m, d1);
