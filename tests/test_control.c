@@ -478,6 +478,97 @@ static void test_winch_limits(void **state) {
   tm_free(&def);
 }
 
+/* The winch's ramp (sim/control.h): over a step the line holds the ramp's mean and gets L(t + dt)
+ * after it; a control period that is not a whole number of steps (10 ms at 4 ms steps) moves the
+ * winch by exactly v T_c, not by v x 3 steps. With dt_s "auto" the step divides the period. */
+static void test_winch_ramp_held_at_its_mean(void **state) {
+  (void)state;
+  sim_system_def def;
+  tm_lar_spherical(&def, 0.0);
+  sim_model *m = NULL;
+  sim_error err;
+  assert_int_equal(sim_model_create(&def, &m, &err), 0);
+  sim_control_def cd = lar_control(1, 0.0);
+  cd.control_dt_s = 0.01;
+  sim_control *c = NULL;
+  assert_int_equal(sim_control_create(m, &cd, &c, &err), 0);
+  sim_data *d = sim_data_create(m);
+  sim_control_start(c, m, d, 1);
+  const int rn = m->point_node[cd.point];
+  assert_true(rn < m->n_free);
+  d->y[3 * rn + 0] += 0.01; /* off the target: the PID moves the winches */
+  d->y[3 * rn + 2] -= 0.006;
+  const double dt = 0.004, tc = 0.01;
+  double L0[3], v[3], out[64];
+  for (int j = 0; j < 3; j++)
+    L0[j] = d->line_length[j];
+  /* three steps of one period: runs 4, 4 and 2 ms of the 4 ms step */
+  const double run[3] = {dt, dt, tc - 2 * dt};
+  double moved = 0.0;
+  for (int k = 0; k < 3; k++) {
+    d->t = k * dt;
+    assert_int_equal(sim_control_step(m, c, d, dt, &err), 0);
+    if (k == 0) {
+      sim_control_channel_values(m, c, d, out);
+      for (int j = 0; j < 3; j++)
+        v[j] = out[4 * j + 1]; /* per winch: length, speed, power, error */
+      print_message("winch speeds %.4g %.4g %.4g m/s\n", v[0], v[1], v[2]);
+      assert_true(fabs(v[0]) > 1e-3);
+    }
+    const double a = run[k];
+    for (int j = 0; j < 3; j++) {
+      const double mean = L0[j] + v[j] * (moved + a - 0.5 * a * a / dt);
+      assert_true(fabs(d->line_length[j] - mean) <= 1e-12 * L0[j]);
+    }
+    moved += a;
+    d->t = (k + 1) * dt;
+    assert_int_equal(sim_control_after_step(m, c, d), 0);
+    for (int j = 0; j < 3; j++) {
+      assert_true(fabs(d->line_length[j] - (L0[j] + v[j] * moved)) <= 1e-12 * L0[j]);
+      assert_true(sim_control_winch_length(c, j) == d->line_length[j]);
+    }
+  }
+  for (int j = 0; j < 3; j++) /* exactly v T_c over the period */
+    assert_true(fabs(d->line_length[j] - (L0[j] + v[j] * tc)) <= 1e-12 * L0[j]);
+  sim_data_free(d);
+
+  /* dt_s "auto" divides the control period: one update per period */
+  d = sim_data_create(m);
+  sim_control_start(c, m, d, 1);
+  int ne = sim_control_channel_count(c);
+  const char *names[64], *units[64];
+  for (int i = 0; i < ne; i++) {
+    names[i] = sim_control_channel_name(c, i);
+    units[i] = sim_control_channel_unit(c, i);
+  }
+  sim_channels *ch = sim_channels_create_extra(m, ne, names, units);
+  double *row = calloc((size_t)ch->n, sizeof(double));
+  sim_stats *st = calloc((size_t)ch->n, sizeof(sim_stats));
+  sim_run_config cfg = sim_default_run_config();
+  cfg.duration_s = 1.0;
+  cfg.dt_auto = 1;
+  cfg.period_s = tc;
+  cfg.output_dt_s = 0.1;
+  sim_run_hooks hooks = {.actuator = c,
+                         .before_step = sim_control_hook_step,
+                         .before_sample = sim_control_hook_sample,
+                         .after_step = sim_control_hook_after_step};
+  sim_run_report rep;
+  assert_int_equal(sim_run(m, d, ch, &cfg, &hooks, row, st, &rep, &err), 0);
+  const double n = tc / rep.dt_s;
+  print_message("dt auto %.6g s: %.6g steps per control period, %ld updates in 1 s\n", rep.dt_s, n,
+                sim_control_get_metrics(c)->updates);
+  assert_true(fabs(n - round(n)) < 1e-9 && n >= 1.0);
+  assert_int_equal(sim_control_get_metrics(c)->updates, 100);
+  free(row);
+  free(st);
+  sim_channels_free(ch);
+  sim_data_free(d);
+  sim_control_free(c);
+  sim_model_free(m);
+  tm_free(&def);
+}
+
 static void test_bad_definitions(void **state) {
   (void)state;
   sim_system_def def;
@@ -512,6 +603,7 @@ int main(void) {
       cmocka_unit_test(test_dynamics_settle_to_statics),
       cmocka_unit_test(test_step_disturbance_rejected),
       cmocka_unit_test(test_winch_limits),
+      cmocka_unit_test(test_winch_ramp_held_at_its_mean),
       cmocka_unit_test(test_slew_open_and_closed_loop),
       cmocka_unit_test(test_emax_pmax_grow_with_wind),
       cmocka_unit_test(test_pmax_not_in_start_transient),
