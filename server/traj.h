@@ -7,11 +7,11 @@
  * way. A reader re-emits a selection of it in bounded chunks for an MHD content-reader
  * callback, so a response of any length costs one row buffer and one output buffer, never
  * a cJSON tree. A text file's numbers are copied as its text; a binary file's are printed
- * with "%.17g" (the CLI writer's format), so every format carries the exact digits the
- * CLI writes for the same doubles (bit for bit); non-finite values become null in the JSON
- * formats. A partial last row (the worker is still writing) ends the stream.
- * Min/max decimation (q.points) picks whole rows of the file, never computed values:
- * each channel's true maximum and minimum over the window are among the rows sent.
+ * as their shortest round-trip text (api_traj_format, the CLI writer's format), so every
+ * format carries the exact digits the CLI writes for the same doubles (bit for bit);
+ * non-finite values become null in the JSON formats. A partial last row (the worker is still
+ * writing) ends the stream. Min/max decimation (q.points) picks whole rows of the file, never
+ * computed values: each channel's true maximum and minimum over the window are among the rows sent.
  */
 #ifndef SERVER_TRAJ_H
 #define SERVER_TRAJ_H
@@ -38,6 +38,14 @@ typedef struct traj_query {
 typedef struct traj_reader traj_reader;
 
 enum { TRAJ_OK = 0, TRAJ_ENOFILE = 1, TRAJ_ECHANNEL = 2, TRAJ_EFORMAT = 3, TRAJ_ENOMEM = -1 };
+
+/* The entity tag of the response q makes from the file at path (gzip: its gzip encoding), for
+ * a finished run, whose file no longer changes: "t-" and 20 hex digits of a SHA-256 over the
+ * file's identity (device, inode, size, modification time), the query, the encoding and the
+ * number format's version (TRAJ_TEXT_VERSION), quotes included, into out (>= 32 bytes). A
+ * GET with If-None-Match naming it gets 304 without a byte formatted. 0, or -1 (no file). */
+#define TRAJ_TEXT_VERSION "shortest-1"
+int traj_etag(const char *path, const traj_query *q, int gzip, char *out, size_t len);
 
 /* Opens path and reads its header. On TRAJ_ECHANNEL msg names the unknown channels. */
 int traj_open(const char *path, const traj_query *q, traj_reader **out, char *msg, size_t msglen);
