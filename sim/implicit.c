@@ -332,38 +332,6 @@ int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   return n == 0 || cholesky(S, n) ? 0 : SIM_EDIVERGED;
 }
 
-/* y (3) = A (3 x n) x; y (n) = A^T x (x 3), A row major, n = 3 or 6 (each unrolled). */
-#define MV_BODY(N)                                                                                 \
-  for (int i = 0; i < 3; i++) {                                                                    \
-    double t = 0.0;                                                                                \
-    for (int k = 0; k < (N); k++)                                                                  \
-      t += a[i * (N) + k] * x[k];                                                                  \
-    y[i] = t;                                                                                      \
-  }
-#define TMV_BODY(N)                                                                                \
-  for (int k = 0; k < (N); k++)                                                                    \
-    y[k] = a[k] * x[0] + a[(N) + k] * x[1] + a[2 * (N) + k] * x[2];
-
-static inline void mvn(const double *restrict a, const double *restrict x, double *restrict y,
-                       int n) {
-  if (n == 3) {
-    MV_BODY(3)
-  } else {
-    MV_BODY(6)
-  }
-}
-
-static inline void tmvn(const double *restrict a, const double *restrict x, double *restrict y,
-                        int n) {
-  if (n == 3) {
-    TMV_BODY(3)
-  } else {
-    TMV_BODY(6)
-  }
-}
-#undef MV_BODY
-#undef TMV_BODY
-
 /* ku = gamma h K_e (x_b - x_a) of element e (imp_el). */
 static inline void el_ku(const double *e, const double *xa, const double *xb, double gh,
                          double ku[3]) {
@@ -374,12 +342,148 @@ static inline void el_ku(const double *e, const double *xa, const double *xb, do
   ku[2] = a * e[2] + b * u2;
 }
 
+/* y (3) = A (3 x n) x and y (n) = A^T x, A row major; n is a constant in every inlined copy. */
+#define AT_INLINE static inline __attribute__((always_inline))
+AT_INLINE void mvc(const double *restrict a, const double *restrict x, double *restrict y,
+                   const int n) {
+  for (int i = 0; i < 3; i++) {
+    double t = 0.0;
+    for (int k = 0; k < n; k++)
+      t += a[i * n + k] * x[k];
+    y[i] = t;
+  }
+}
+
+AT_INLINE void tmvc_sub(const double *restrict a, const double *restrict x, double *restrict y,
+                        const int n) {
+  for (int k = 0; k < n; k++)
+    y[k] -= a[k] * x[0] + a[n + k] * x[1] + a[2 * n + k] * x[2];
+}
+
+/* Line l's forward pass of sim_implicit_solve: the right-hand side M r_v - gamma h K r_x of its
+ * interior nodes (into their c slots) and of its end hubs (H->b), each node eliminated as soon as
+ * its c is complete (onto the next node and hub a). da, db: the end hubs' unknowns (0 = fixed
+ * end), constants in each copy (LINE_DISPATCH). */
+AT_INLINE void line_forward(const sim_model *m, sim_data *d, const hubs *H, int l, double gh,
+                            const double *rx, const double *rv, const int da, const int db) {
+  static const double zero[3] = {0, 0, 0};
+  const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
+  const double *Ta = H->T + 36 * l, *Tb = Ta + 18;
+  double *bha = da ? H->b + m->hub_off[m->line_hub[2 * l]] : NULL;
+  double *bhb = db ? H->b + m->hub_off[m->line_hub[2 * l + 1]] : NULL;
+  double xa_end[3], xb_end[3], ku[3], mku[3];
+  if (da)
+    mvc(Ta, H->x + m->hub_off[m->line_hub[2 * l]], xa_end, da);
+  else
+    memcpy(xa_end, zero, sizeof xa_end);
+  if (db)
+    mvc(Tb, H->x + m->hub_off[m->line_hub[2 * l + 1]], xb_end, db);
+  else
+    memcpy(xb_end, zero, sizeof xb_end);
+  const double *e = d->imp_el + SIM_IMP_EL * e0;
+  if (ne == 1) {
+    el_ku(e, xa_end, xb_end, gh, ku);
+    for (int i = 0; i < 3; i++)
+      mku[i] = -ku[i];
+    if (da) tmvc_sub(Ta, mku, bha, da);
+    if (db) tmvc_sub(Tb, ku, bhb, db);
+    return;
+  }
+  int node = d->elements[e0 + 1].a;
+  double *c = d->imp_node + SIM_IMP_NODE * node + 45;
+  el_ku(e, xa_end, rx + 3 * node, gh, ku);
+  for (int i = 0; i < 3; i++)
+    c[i] = c[3] * rv[3 * node + i] - ku[i];
+  if (da) {
+    for (int i = 0; i < 3; i++)
+      mku[i] = -ku[i];
+    tmvc_sub(Ta, mku, bha, da);
+  }
+  for (int j = 1; j < ne - 1; j++) { /* interior: the next node is a node */
+    const double *U = c - 45 + 9, *V = c - 45 + 27;
+    const int next = d->elements[e0 + j + 1].a;
+    el_ku(e + SIM_IMP_EL * j, rx + 3 * node, rx + 3 * next, gh, ku);
+    for (int i = 0; i < 3; i++)
+      c[i] += ku[i];
+    if (da) tmvc_sub(V, c, bha, da); /* eliminate the node: hub a */
+    double *cn = d->imp_node + SIM_IMP_NODE * next + 45;
+    for (int i = 0; i < 3; i++)
+      cn[i] = cn[3] * rv[3 * next + i] - ku[i];
+    tmvc_sub(U, c, cn, 3);
+    node = next;
+    c = cn;
+  }
+  { /* the last interior node: onto hub b */
+    const double *U = c - 45 + 9, *V = c - 45 + 27;
+    el_ku(e + SIM_IMP_EL * (ne - 1), rx + 3 * node, xb_end, gh, ku);
+    for (int i = 0; i < 3; i++)
+      c[i] += ku[i];
+    if (da) tmvc_sub(V, c, bha, da);
+    if (db) {
+      tmvc_sub(Tb, ku, bhb, db);
+      tmvc_sub(U, c, bhb, db);
+    }
+  }
+}
+
+/* Line l's back-substitution: its interior nodes' k_v into rv from the hubs' H->x. */
+AT_INLINE void line_back(const sim_model *m, sim_data *d, const hubs *H, int l, double *rv,
+                         const int da, const int db) {
+  const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
+  if (ne < 2) return;
+  const double *xa = da ? H->x + m->hub_off[m->line_hub[2 * l]] : NULL;
+  const double *xb = db ? H->x + m->hub_off[m->line_hub[2 * l + 1]] : NULL;
+  int node = d->elements[e0 + ne - 1].a;
+  const double *f = d->imp_node + SIM_IMP_NODE * node;
+  double *x = rv + 3 * node, t[3];
+  mvc(f, f + 45, x, 3); /* D^-1 c */
+  if (db) {
+    mvc(f + 9, xb, t, db);
+    for (int i = 0; i < 3; i++)
+      x[i] -= t[i];
+  }
+  if (da) {
+    mvc(f + 27, xa, t, da);
+    for (int i = 0; i < 3; i++)
+      x[i] -= t[i];
+  }
+  for (int j = ne - 2; j >= 1; j--) {
+    const double *xn = x;
+    node = d->elements[e0 + j].a;
+    f = d->imp_node + SIM_IMP_NODE * node;
+    x = rv + 3 * node;
+    double t1[3], t2[3];
+    mvc(f, f + 45, t1, 3);
+    mvc(f + 9, xn, t2, 3);
+    for (int i = 0; i < 3; i++)
+      x[i] = t1[i] - t2[i];
+    if (da) {
+      mvc(f + 27, xa, t, da);
+      for (int i = 0; i < 3; i++)
+        x[i] -= t[i];
+    }
+  }
+}
+
+/* F(..., da, db) with da, db in {0, 3, 6} as constants. */
+#define LINE_DISPATCH(F, da, db, ...)                                                              \
+  switch (3 * ((da) / 3) + (db) / 3) {                                                             \
+  case 0: F(__VA_ARGS__, 0, 0); break;                                                             \
+  case 1: F(__VA_ARGS__, 0, 3); break;                                                             \
+  case 2: F(__VA_ARGS__, 0, 6); break;                                                             \
+  case 3: F(__VA_ARGS__, 3, 0); break;                                                             \
+  case 4: F(__VA_ARGS__, 3, 3); break;                                                             \
+  case 5: F(__VA_ARGS__, 3, 6); break;                                                             \
+  case 6: F(__VA_ARGS__, 6, 0); break;                                                             \
+  case 7: F(__VA_ARGS__, 6, 3); break;                                                             \
+  default: F(__VA_ARGS__, 6, 6); break;                                                            \
+  }
+
 void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   const double gh = SIM_ROS2_GAMMA * h;
   const int nf = m->n_free;
   const hubs H = hubs_of(m, d);
   double *rx = r, *rv = r + 3 * nf;
-  static const double zero[6] = {0, 0, 0, 0, 0, 0};
   /* the hubs: b = M a (a rigid body's (a_O, R r_omega)), and their r_x (a rigid body's rotation
      2 R (q* (x) r_q)_vec, inertial) into H.x while the right-hand side is built */
   for (int hh = 0; hh < m->n_hubs; hh++) {
@@ -407,104 +511,20 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
     }
     mul(M, acc, H.b + o, 6, 6, 1);
   }
-  /* per line, one pass from end a to end b: the right-hand side M r_v - gamma h K r_x of its
-     interior nodes (into their c slots) and of its end hubs, each node eliminated as soon as
-     its c is complete (onto the next node and hub a) */
+  /* per line, one pass from end a to end b (line_forward), the hubs' dense solve, then back along
+     every line (line_back); each specialised on the end hubs' sizes */
   for (int l = 0; l < m->n_lines; l++) {
-    const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const double *Ta = H.T + 36 * l, *Tb = Ta + 18;
     const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
     const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    double *bha = ha >= 0 ? H.b + m->hub_off[ha] : NULL,
-           *bhb = hb >= 0 ? H.b + m->hub_off[hb] : NULL;
-    double xa_end[3], xb_end[3], ku[3], t[6];
-    if (ha >= 0)
-      mvn(Ta, H.x + m->hub_off[ha], xa_end, da);
-    else
-      memcpy(xa_end, zero, sizeof xa_end);
-    if (hb >= 0)
-      mvn(Tb, H.x + m->hub_off[hb], xb_end, db);
-    else
-      memcpy(xb_end, zero, sizeof xb_end);
-    const double *e = d->imp_el + SIM_IMP_EL * e0;
-    if (ne == 1) {
-      el_ku(e, xa_end, xb_end, gh, ku);
-      if (bha) {
-        tmvn(Ta, ku, t, da);
-        for (int i = 0; i < da; i++)
-          bha[i] += t[i];
-      }
-      if (bhb) {
-        tmvn(Tb, ku, t, db);
-        for (int i = 0; i < db; i++)
-          bhb[i] -= t[i];
-      }
-      continue;
-    }
-    int node = d->elements[e0 + 1].a;
-    double *c = d->imp_node + SIM_IMP_NODE * node + 45;
-    el_ku(e, xa_end, rx + 3 * node, gh, ku);
-    for (int i = 0; i < 3; i++)
-      c[i] = c[3] * rv[3 * node + i] - ku[i];
-    if (bha) {
-      tmvn(Ta, ku, t, da);
-      for (int i = 0; i < da; i++)
-        bha[i] += t[i];
-    }
-    for (int j = 1; j < ne; j++) {
-      const double *f = c - 45, *U = f + 9, *V = f + 27;
-      const int last = j == ne - 1;
-      const int next = last ? -1 : d->elements[e0 + j + 1].a;
-      el_ku(e + SIM_IMP_EL * j, rx + 3 * node, last ? xb_end : rx + 3 * next, gh, ku);
-      for (int i = 0; i < 3; i++)
-        c[i] += ku[i];
-      if (bha) { /* eliminate the node: hub a */
-        tmvn(V, c, t, da);
-        for (int i = 0; i < da; i++)
-          bha[i] -= t[i];
-      }
-      if (!last) {
-        double *cn = d->imp_node + SIM_IMP_NODE * next + 45;
-        tmvn(U, c, t, 3);
-        for (int i = 0; i < 3; i++)
-          cn[i] = cn[3] * rv[3 * next + i] - ku[i] - t[i];
-        node = next;
-        c = cn;
-      } else if (bhb) {
-        tmvn(Tb, ku, t, db);
-        for (int i = 0; i < db; i++)
-          bhb[i] -= t[i];
-        tmvn(U, c, t, db);
-        for (int i = 0; i < db; i++)
-          bhb[i] -= t[i];
-      }
-    }
+    LINE_DISPATCH(line_forward, da, db, m, d, &H, l, gh, rx, rv);
   }
   if (H.n) cholesky_solve(H.S, H.n, H.b, H.x);
-  /* back along every line */
   for (int l = 0; l < m->n_lines; l++) {
-    const int e0 = m->line_elem0[l], ne = m->lines[l].n_elements;
     const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
     const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
     const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    const double *xa = ha >= 0 ? H.x + m->hub_off[ha] : zero;
-    const double *xn = hb >= 0 ? H.x + m->hub_off[hb] : zero;
-    int dn = hb >= 0 ? db : 3;
-    const int dA = ha >= 0 ? da : 3;
-    for (int j = ne - 1; j >= 1; j--) {
-      const int node = d->elements[e0 + j].a;
-      const double *f = d->imp_node + SIM_IMP_NODE * node, *Dinv = f, *U = f + 9, *V = f + 27,
-                   *c = f + 45;
-      double *x = rv + 3 * node, t1[3], t2[3] = {0, 0, 0}, t3[3] = {0, 0, 0};
-      mvn(Dinv, c, t1, 3);
-      if (xn != zero) mvn(U, xn, t2, dn);
-      if (ha >= 0) mvn(V, xa, t3, dA);
-      for (int i = 0; i < 3; i++)
-        x[i] = t1[i] - t2[i] - t3[i];
-      xn = x;
-      dn = 3;
-    }
+    LINE_DISPATCH(line_back, da, db, m, d, &H, l, rv);
   }
   /* the hubs: k_v of O; a rigid body's k_omega = R^T k_theta, k_q = r_q + gamma h Q k_omega */
   for (int hh = 0; hh < m->n_hubs; hh++) {
