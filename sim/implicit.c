@@ -468,15 +468,33 @@ AT_INLINE void line_back(const sim_model *m, sim_data *d, const hubs *H, int l, 
 /* F(..., da, db) with da, db in {0, 3, 6} as constants. */
 #define LINE_DISPATCH(F, da, db, ...)                                                              \
   switch (3 * ((da) / 3) + (db) / 3) {                                                             \
-  case 0: F(__VA_ARGS__, 0, 0); break;                                                             \
-  case 1: F(__VA_ARGS__, 0, 3); break;                                                             \
-  case 2: F(__VA_ARGS__, 0, 6); break;                                                             \
-  case 3: F(__VA_ARGS__, 3, 0); break;                                                             \
-  case 4: F(__VA_ARGS__, 3, 3); break;                                                             \
-  case 5: F(__VA_ARGS__, 3, 6); break;                                                             \
-  case 6: F(__VA_ARGS__, 6, 0); break;                                                             \
-  case 7: F(__VA_ARGS__, 6, 3); break;                                                             \
-  default: F(__VA_ARGS__, 6, 6); break;                                                            \
+  case 0:                                                                                          \
+    F(__VA_ARGS__, 0, 0);                                                                          \
+    break;                                                                                         \
+  case 1:                                                                                          \
+    F(__VA_ARGS__, 0, 3);                                                                          \
+    break;                                                                                         \
+  case 2:                                                                                          \
+    F(__VA_ARGS__, 0, 6);                                                                          \
+    break;                                                                                         \
+  case 3:                                                                                          \
+    F(__VA_ARGS__, 3, 0);                                                                          \
+    break;                                                                                         \
+  case 4:                                                                                          \
+    F(__VA_ARGS__, 3, 3);                                                                          \
+    break;                                                                                         \
+  case 5:                                                                                          \
+    F(__VA_ARGS__, 3, 6);                                                                          \
+    break;                                                                                         \
+  case 6:                                                                                          \
+    F(__VA_ARGS__, 6, 0);                                                                          \
+    break;                                                                                         \
+  case 7:                                                                                          \
+    F(__VA_ARGS__, 6, 3);                                                                          \
+    break;                                                                                         \
+  default:                                                                                         \
+    F(__VA_ARGS__, 6, 6);                                                                          \
+    break;                                                                                         \
   }
 
 void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
