@@ -4,6 +4,8 @@
 
 #include "sim/implicit.h"
 #include "sim/integrate.h"
+#include "sim/rigid.h"
+#include "sim/statics.h"
 #include "sim/system.h"
 #include "tests/models.h"
 #include "tests/support.h"
@@ -110,6 +112,71 @@ static void test_ros2_solve_inverts_w(void **state) {
   tm_free(&def);
 }
 
+/* The streamlined LAR from its statics in a 5 m/s wind, the body's rates and the receiver's
+ * velocity kicked, integrated for T with it at dt: the final state (n_state). */
+static void rigid_run(const sim_integrator_type *it, double dt, double T, double *out) {
+  sim_system_def def;
+  tm_lar_streamlined(&def, 5.0);
+  sim_model *m;
+  sim_data *d;
+  support_build(&def, &m, &d);
+  assert_true(m->n_rigid == 1);
+  sim_statics_config sc = sim_default_statics_config();
+  sim_statics_report rep;
+  sim_error err;
+  assert_int_equal(sim_statics_solve(m, d, &sc, &rep, &err), 0);
+  const int rn = m->point_node[3]; /* the receiver */
+  d->y[3 * m->n_free + 3 * rn + 0] += 0.05;
+  d->y[3 * m->n_free + 3 * rn + 1] -= 0.03;
+  double *w = d->y + m->rigids[0].y0 + 4; /* body rates (rad/s) */
+  w[0] += 0.01;
+  w[1] -= 0.02;
+  w[2] += 0.005;
+  long n = (long)llround(T / dt);
+  for (long i = 0; i < n; i++)
+    assert_int_equal(it->step(m, d, dt), 0);
+  assert_int_equal(d->n_slack, 0);
+  memcpy(out, d->y, sizeof(double) * (size_t)m->n_state);
+  support_release(m, d);
+  tm_free(&def);
+}
+
+/* ros2 keeps order 2 with a rigid-body hub (6 unknowns in W: the translation of O and a rotation;
+ * the quaternion's stage entry k_q = r_q + gamma h Q k_omega): a solve that were not I + O(h) in
+ * the body's rows (a wrong scale of r_q or of the rates' right-hand side) would drop the order. */
+static void test_ros2_second_order_rigid(void **state) {
+  (void)state;
+  const double T = 0.4;
+  double ref[4096], y[4096];
+  rigid_run(&sim_integrator_rk4, 1e-4, T, ref);
+  sim_system_def def;
+  tm_lar_streamlined(&def, 5.0);
+  sim_model *m;
+  sim_error err;
+  assert_int_equal(sim_model_create(&def, &m, &err), 0);
+  const int ns = m->n_state, q0 = m->rigids[0].y0;
+  assert_true(ns <= 4096);
+  sim_model_free(m);
+  tm_free(&def);
+  double e[3], eq[3];
+  const double dts[3] = {0.004, 0.002, 0.001};
+  for (int k = 0; k < 3; k++) {
+    rigid_run(&sim_integrator_ros2, dts[k], T, y);
+    e[k] = eq[k] = 0.0;
+    for (int i = 0; i < ns; i++)
+      e[k] = fmax(e[k], fabs(y[i] - ref[i]));
+    for (int i = q0; i < q0 + 7; i++) /* the body's quaternion and rates alone */
+      eq[k] = fmax(eq[k], fabs(y[i] - ref[i]));
+  }
+  const double p1 = log2(e[0] / e[1]), p2 = log2(e[1] / e[2]);
+  const double pq1 = log2(eq[0] / eq[1]), pq2 = log2(eq[1] / eq[2]);
+  print_message("ros2 rigid: errors %.3e %.3e %.3e (order %.3f %.3f); body q, omega %.3e %.3e "
+                "%.3e (order %.3f %.3f)\n",
+                e[0], e[1], e[2], p1, p2, eq[0], eq[1], eq[2], pq1, pq2);
+  assert_true(p2 > 1.7 && p2 < 2.4);
+  assert_true(pq2 > 1.7 && pq2 < 2.4);
+}
+
 /* A rewound data does not reuse the factor built for its earlier state: one step after
  * sim_data_reset equals one step of a fresh data, bit for bit. */
 static void test_ros2_rewind_refactors(void **state) {
@@ -160,6 +227,7 @@ int main(void) {
       cmocka_unit_test(test_semi_implicit_euler_first_order),
       cmocka_unit_test(test_ros2_second_order),
       cmocka_unit_test(test_ros2_solve_inverts_w),
+      cmocka_unit_test(test_ros2_second_order_rigid),
       cmocka_unit_test(test_ros2_rewind_refactors),
       cmocka_unit_test(test_find_by_name),
   };
