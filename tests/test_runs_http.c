@@ -539,8 +539,37 @@ static void test_validate_warnings(void **state) {
   if (r.code != 200) print_error("%s\n", r.body);
   assert_int_equal(r.code, 200);
   assert_non_null(warning_of(o, "output-large"));
+  assert_null(warning_of(o, "control-period-steps"));
   cJSON_Delete(o);
   resp_free(&r);
+  /* a control period that is not a whole number of steps (10 ms at 4 ms); none at 2 ms or auto */
+  const double steps[3] = {0.004, 0.002, 0.0};
+  for (int k = 0; k < 3; k++) {
+    sc = cJSON_Parse(lar);
+    sim = cJSON_GetObjectItem(sc, "simulation");
+    if (steps[k] > 0.0)
+      cJSON_ReplaceItemInObject(sim, "dt_s", cJSON_CreateNumber(steps[k]));
+    else
+      cJSON_ReplaceItemInObject(sim, "dt_s", cJSON_CreateString("auto"));
+    cJSON *ctl = cJSON_GetObjectItem(sc, "control");
+    cJSON_DeleteItemFromObject(ctl, "control_dt_s");
+    cJSON_AddNumberToObject(ctl, "control_dt_s", 0.01);
+    char *txt = cJSON_PrintUnformatted(sc);
+    cJSON_Delete(sc);
+    r = post("/v1/validate", txt);
+    assert_int_equal(r.code, 200);
+    o = json(&r);
+    const cJSON *cw = warning_of(o, "control-period-steps");
+    if (k == 0) {
+      assert_non_null(cw);
+      assert_non_null(strstr(jstr(cw, "message"), "updates every 0.012 s"));
+    } else {
+      assert_null(cw);
+    }
+    cJSON_Delete(o);
+    resp_free(&r);
+    free(txt);
+  }
   /* the CLI prints the same warnings */
   FILE *f = fopen("/tmp/aerotether-validate-warn.json", "w");
   assert_non_null(f);
