@@ -448,7 +448,8 @@ int api_batch_parse_ex(const char *text, size_t len, const char *examples_dir, i
   errs->n = 0;
   errs->truncated = 0;
   if (max_runs < 1) max_runs = API_BATCH_DEFAULT_LIMIT;
-  cJSON *root = cJSON_ParseWithLength(text, len);
+  cJSON *root = api_fields_parse_json(text, len, errs); /* strict: no trailing data, UTF-8 */
+  if (!root) return -1;
   if (!cJSON_IsObject(root)) {
     api_errors_add(errs, "", "must be a JSON object (a batch definition: api/batch.schema.json)");
     cJSON_Delete(root);

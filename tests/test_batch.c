@@ -154,6 +154,13 @@ static void test_invalid_axes_name_the_pointer(void **state) {
                 0);
   assert_true(has_error(e, "/search/parameters/0", "L"));
   free(e);
+  /* the text itself: strict JSON like a scenario's (no trailing data, no raw control bytes) */
+  e = parse_bad("{\"base\":{\"example\":\"lar-spherical\"}} {}", 0);
+  assert_true(has_error(e, "", "unexpected data after the JSON value"));
+  free(e);
+  e = parse_bad("{\"name\":\"a\x01\",\"base\":{\"example\":\"lar-spherical\"}}", 0);
+  assert_true(has_error(e, "", "control character inside a string"));
+  free(e);
 }
 
 /* One row's metric values, from the table JSON. */
