@@ -2,6 +2,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "sim/consts.h"
 #include "sim/implicit.h"
 #include "sim/integrate.h"
 #include "sim/rigid.h"
@@ -177,6 +178,33 @@ static void test_ros2_second_order_rigid(void **state) {
   assert_true(pq2 > 1.7 && pq2 < 2.4);
 }
 
+/* ros2's numerical damping of a resolved oscillation: the undamped oscillator at omega h = 0.25 for
+ * 10 periods keeps its amplitude to 0.5% (gamma = 1 - 1/sqrt 2: |R| = 1 - 1.4e-5 a step: 0.9964;
+ * the other root, 1 + 1/sqrt 2, keeps 4.9% of it: |R| = 0.988 a step; docs/model.md §25). */
+static void test_ros2_keeps_a_resolved_oscillation(void **state) {
+  (void)state;
+  sim_system_def def;
+  tm_oscillator(&def, 0.0);
+  sim_model *m;
+  sim_data *d;
+  support_build(&def, &m, &d);
+  double M = 1.0 / m->inv_mass[0], k = 1e4 / 10.0, w = sqrt(k / M);
+  double zeq = 100.0 - 10.0 - M * def.gravity_m_s2 / k, a0 = fabs(d->y[2] - zeq);
+  const double h = 0.25 / w, period = 2.0 * SIM_PI / w;
+  const long n = (long)llround(10.0 * period / h);
+  assert_true(fabs(d->y[3 * m->n_free + 2]) == 0.0); /* from rest */
+  for (long i = 0; i < n; i++)
+    assert_int_equal(sim_integrator_ros2.step(m, d, h), 0);
+  const double dz = d->y[2] - zeq, vz = d->y[3 * m->n_free + 2];
+  const double amax = sqrt(dz * dz + vz * vz / (w * w)); /* the amplitude from the energy */
+  print_message("ros2 at omega h = 0.25: amplitude after %ld steps (10 periods) %.6f of the "
+                "initial\n",
+                n, amax / a0);
+  assert_true(amax / a0 > 0.995 && amax / a0 < 1.0 + 1e-9);
+  support_release(m, d);
+  tm_free(&def);
+}
+
 /* A rewound data does not reuse the factor built for its earlier state: one step after
  * sim_data_reset equals one step of a fresh data, bit for bit. */
 static void test_ros2_rewind_refactors(void **state) {
@@ -228,6 +256,7 @@ int main(void) {
       cmocka_unit_test(test_ros2_second_order),
       cmocka_unit_test(test_ros2_solve_inverts_w),
       cmocka_unit_test(test_ros2_second_order_rigid),
+      cmocka_unit_test(test_ros2_keeps_a_resolved_oscillation),
       cmocka_unit_test(test_ros2_rewind_refactors),
       cmocka_unit_test(test_find_by_name),
   };
