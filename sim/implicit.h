@@ -3,8 +3,9 @@
  *
  * DESIGN (docs/model.md §25)
  * ROS2 (Verwer, Spee, Blom and Hundsdorfer 1999, SIAM J. Sci. Comput. 20(4)), a two-stage
- * Rosenbrock method, here with gamma = 1 - 1/sqrt(2) (their 1 + 1/sqrt(2) damps resolved
- * oscillations ~5% per cycle at omega h = 0.25; docs/model.md §25):
+ * Rosenbrock method, here with gamma = 1 - 1/sqrt(2) (their 1 + 1/sqrt(2) adds a damping ratio
+ * of ~5% to a resolved oscillation at omega h = 0.25, a quarter of its amplitude a cycle;
+ * docs/model.md §25):
  *   W k1 = f(t, y)
  *   W k2 = f(t + h, y + h k1) - 2 k1
  *   y(t + h) = y + 3/2 h k1 + 1/2 h k2,        W = I - gamma h A
