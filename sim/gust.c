@@ -189,17 +189,17 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define LEVEL_TOL       0.01      /* rms relative amplitude error of the level interpolation */
 #define LEVEL_MAX       32
 #define LEVEL_SAMPLES   96
-#define ROW             8    /* doubles per height row */
+#define ROW             16   /* doubles per height row: 6 values, 2 pad, their 6 differences, 2 pad */
 #define WIND_DT_MIN     1e-4 /* bounds of the cached path's wind time step (s) */
 #define WIND_DT_MAX     0.05
 #define WINDOW_TOL      0.002 /* rms error of the cached path's time interpolation / rms gust */
 #define WINDOW_TURN_MAX 1.5   /* the fastest line turns by at most this in one wind step (rad) */
 #define WINDOW_HEIGHTS  9 /* heights (geometric over the levels' range) the bound is checked at */
 /* doubles per node: the window's line (value, slope: 3 + 3, read at every call), the value at
- * the window's end (3), the position at the last window change (3) */
-#define CACHE_NODE 12
+ * the window's end (3), the position at the last window change (3), the predicted point (3) */
+#define CACHE_NODE 15
 #define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
-enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE };
+enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE, R_D = 8 }; /* R_D + x: row r + 1's x - row r's */
 
 typedef struct gust_group {
   int n;          /* entries per level (power of two); 0 = no lines */
@@ -696,6 +696,11 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
     row[R_LAM] = level_coord(g->n_lev, g->lev_h0, g->lev_h1, z);
     row[R_SHAPE] = sim_wind_profile_shape(w, z);
   }
+  for (int r = 0; r < grid->n; r++) { /* the differences to the next row (0 for the last) */
+    double *row = g->rows + ROW * (size_t)r;
+    for (int x = R_SU; x <= R_SHAPE; x++)
+      row[R_D + x] = r + 1 < grid->n ? row[ROW + x] - row[x] : 0.0;
+  }
 
   /* wind time step of the cached path (docs/model.md 13.7): the rms error of linear
    * interpolation in time, over the gust's rms, is at most WINDOW_TOL at every height and
@@ -868,8 +873,8 @@ typedef struct gust_point {
   float wl;          /* weight of the upper level */
 } gust_point;
 
-/* The height row below z (the next is r0 + ROW) and the weight of the next, z clamped to
- * the table. */
+/* The height row below z (its values and the differences to the next row: the same numbers
+ * as r1 - r0) and the weight of the next, z clamped to the table. */
 __attribute__((always_inline)) static inline const double *height_row(const sim_gust *g, double z,
                                                                       double *w) {
   double s = (z - g->z0) * g->inv_dz;
@@ -883,18 +888,18 @@ __attribute__((always_inline)) static inline const double *height_row(const sim_
 __attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
                                                            gust_point *q) {
   double w;
-  const double *r0 = height_row(g, p[2], &w), *r1 = r0 + ROW;
+  const double *r = height_row(g, p[2], &w);
   q->xp = p[0] * g->dir[0] + p[1] * g->dir[1];
-  q->c = r0[R_C] + w * (r1[R_C] - r0[R_C]);
-  q->su = r0[R_SU] + w * (r1[R_SU] - r0[R_SU]);
-  q->sv = r0[R_SV] + w * (r1[R_SV] - r0[R_SV]);
-  q->sw = r0[R_SW] + w * (r1[R_SW] - r0[R_SW]);
-  q->shape = r0[R_SHAPE] + w * (r1[R_SHAPE] - r0[R_SHAPE]);
+  q->c = r[R_C] + w * r[R_D + R_C];
+  q->su = r[R_SU] + w * r[R_D + R_SU];
+  q->sv = r[R_SV] + w * r[R_D + R_SV];
+  q->sw = r[R_SW] + w * r[R_D + R_SW];
+  q->shape = r[R_SHAPE] + w * r[R_D + R_SHAPE];
   const int K = g->n_lev;
   q->l = 0;
   q->wl = 0.0f;
   if (K > 1) {
-    double lam = r0[R_LAM] + w * (r1[R_LAM] - r0[R_LAM]);
+    double lam = r[R_LAM] + w * r[R_D + R_LAM];
     int l = (int)lam;
     if (l > K - 2) l = K - 2;
     q->l = l;
@@ -983,7 +988,7 @@ void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[
 
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes) {
   if (!g || !g->n_groups || n_nodes < 1) return 0;
-  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 4 arrays of 3n */
+  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 5 arrays of 3n */
 }
 
 void sim_gust_cache_reset(double *cache) {
@@ -1011,46 +1016,51 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
     air[i] += a[i] + w * b[i];
 }
 
-/* A window change, per node: the velocity since the last change ((pos - last) inv_el, 0 when
- * !next), last = pos, the line's start (the previous end value, or the field at the node at
- * t0 when !next) and its end, the field at t1 at the point pos + v (t1 - t): one height
- * look-up and one table evaluation per node (none where sigma is 0: the ground). AVX2 where
- * the CPU has it (VEX encoding, one-instruction floor): the same IEEE operations in the same
- * order, no contraction (-std=c11), so the same numbers as the default clone. */
+/* A window change: per coordinate over contiguous arrays (vectorised), the velocity since the
+ * last change ((pos - last) inv_el, 0 when !next), the predicted point pa = pos + v (t1 - t),
+ * last = pos and the line's start (the previous end value, or the field at the node at t0
+ * when !next); then per node the line's end, the field at t1 at pa: one height look-up and
+ * one table evaluation per node (none where sigma is 0: the ground); then the slopes. AVX2
+ * where the CPU has it (VEX encoding, one-instruction floor): the same IEEE operations in
+ * the same order, no contraction (-std=c11), so the same numbers as the default clone. */
 __attribute__((target_clones("avx2", "default"))) static void
-window_fill(const sim_gust *g, int n, const double *pos, double *last, double inv_el, int next,
-            double t, double t0, double t1, double *val, double *slope, double *g1) {
+window_fill(const sim_gust *g, int n, const double *restrict pos, double *restrict last,
+            double inv_el, int next, double t, double t0, double t1, double *restrict val,
+            double *restrict slope, double *restrict g1, double *restrict pa) {
   const double tau = t1 - t;
   const double r0 = t0 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t0) : 1.0;
   const double r1 = t1 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t1) : 1.0;
-  for (int k = 0; k < n; k++) {
-    const double *p = pos + 3 * k;
-    double *l = last + 3 * k, *a = val + 3 * k, *b = slope + 3 * k, *e = g1 + 3 * k;
-    double v[3] = {0.0, 0.0, 0.0};
-    if (next)
-      for (int j = 0; j < 3; j++)
-        v[j] = (p[j] - l[j]) * inv_el;
-    l[0] = p[0];
-    l[1] = p[1];
-    l[2] = p[2];
-    gust_point q;
-    if (!next) { /* the value at the window's start, at the node */
-      point_at(g, p, &q);
-      field_at_r(g, &q, t0, r0, e);
+  const size_t n3 = 3 * (size_t)n;
+  gust_point q;
+  if (!next) /* a first window: its start value is the field at the node at t0 */
+    for (int k = 0; k < n; k++) {
+      point_at(g, pos + 3 * k, &q);
+      field_at_r(g, &q, t0, r0, g1 + 3 * k);
     }
-    a[0] = e[0];
-    a[1] = e[1];
-    a[2] = e[2];
-    const double pa[3] = {p[0] + v[0] * tau, p[1] + v[1] * tau, p[2] + v[2] * tau};
-    point_at(g, pa, &q);
+  /* per coordinate, over contiguous arrays (vectorised): the velocity since the last change,
+   * the predicted point, the line's start (the previous end value) */
+  if (next)
+    for (size_t i = 0; i < n3; i++) {
+      const double v = (pos[i] - last[i]) * inv_el;
+      pa[i] = pos[i] + v * tau;
+    }
+  else
+    for (size_t i = 0; i < n3; i++)
+      pa[i] = pos[i] + 0.0 * tau;
+  for (size_t i = 0; i < n3; i++) {
+    last[i] = pos[i];
+    val[i] = g1[i];
+  }
+  for (int k = 0; k < n; k++) { /* per node: the field at t1 at its predicted point */
+    double *e = g1 + 3 * k;
+    point_at(g, pa + 3 * k, &q);
     if (q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0) /* no turbulence there (the ground) */
       e[0] = e[1] = e[2] = 0.0;
     else
       field_at_r(g, &q, t1, r1, e);
-    b[0] = e[0] - a[0];
-    b[1] = e[1] - a[1];
-    b[2] = e[2] - a[2];
   }
+  for (size_t i = 0; i < n3; i++)
+    slope[i] = g1[i] - val[i];
 }
 
 /* The cached path. The gust a node sees is a straight line in time over each window
@@ -1077,7 +1087,8 @@ __attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const
   double s = t * inv_dtw, kf = floor(s), w = s - kf;
   const double k_old = cache[0];
   const size_t n3 = 3 * (size_t)n;
-  double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3;
+  double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3,
+         *pa = last + n3;
   if (k_old != kf) { /* a new window (NaN: the first call) */
     const double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
     const int next = k_old == kf - 1.0;
@@ -1086,7 +1097,7 @@ __attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const
     cache[2] = t;
     /* the mean velocity over the last window: (pos - last) / el (none for a first window) */
     const int moving = next && el > 0.0;
-    window_fill(g, n, pos, last, moving ? 1.0 / el : 0.0, moving, t, t0, t1, val, slope, g1);
+    window_fill(g, n, pos, last, moving ? 1.0 / el : 0.0, moving, t, t0, t1, val, slope, g1, pa);
   }
   add_line(air, val, slope, w, 3 * (size_t)n);
   if (g->n_events || g->ns)
