@@ -189,7 +189,7 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define LEVEL_TOL       0.01      /* rms relative amplitude error of the level interpolation */
 #define LEVEL_MAX       32
 #define LEVEL_SAMPLES   96
-#define ROW             16   /* doubles per height row: 6 values, 2 pad, their 6 differences, 2 pad */
+#define ROW             16 /* doubles per height row: 6 values, 2 pad, their 6 differences, 2 pad */
 #define WIND_DT_MIN     1e-4 /* bounds of the cached path's wind time step (s) */
 #define WIND_DT_MAX     0.05
 #define WINDOW_TOL      0.002 /* rms error of the cached path's time interpolation / rms gust */
