@@ -11,6 +11,13 @@
 
 #include "sim/consts.h"
 
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+#include <immintrin.h>
+#define SIM_GUST_AVX2 1
+#else
+#define SIM_GUST_AVX2 0
+#endif
+
 /* ---- von Karman (seed 000 eq 14-16, one-sided forms of PHYSICS.md 4) ---- */
 
 #define VK_A       1.339  /* a of eq 16: makes the spectra integrate to sigma^2 */
@@ -252,6 +259,7 @@ struct sim_gust {
   size_t table_bytes;
   double dtw, inv_dtw; /* wind time step of the cached path (s), its inverse */
   double ramp_s;       /* the turbulence's ramp-in (s); 0 = none */
+  int simd;            /* 1: window fills take four nodes at once with AVX2 (fill4_avx2) */
 };
 
 static int is_pow2_ok(int64_t n) {
@@ -624,6 +632,9 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
   g->dir[1] = sin(w->direction_rad);
   g->conv_fixed = td->convection_m_s;
   g->ramp_s = type ? td->ramp_s : 0.0;
+#if SIM_GUST_AVX2
+  g->simd = __builtin_cpu_supports("avx2") ? 1 : 0;
+#endif
   for (int j = 0; j < 3; j++) {
     g->n_lines[j] = nl[j];
     if (nl[j]) memcpy(g->lines[j], lines_tmp[j], sizeof(gust_line) * (size_t)nl[j]);
@@ -1016,6 +1027,105 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
     air[i] += a[i] + w * b[i];
 }
 
+#if SIM_GUST_AVX2
+/* point_at + field_at_r (+ the ground's zero) for the four points p[0..11] at time t (ramp r)
+ * into e[0..11], with AVX2: the height, the rows, the level, xi and each group's entry and
+ * weight four nodes at once (the same IEEE operations in the same order: the same numbers as
+ * the per-node code), the table reads and their blend per node. Returns 0 (and writes nothing)
+ * if an entry index is out of the 32-bit range or NaN (the per-node code then takes them). */
+__attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const double *p, double t,
+                                                      double r, double *e) {
+  const __m128i three = _mm_setr_epi32(0, 3, 6, 9);
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d x = _mm256_i32gather_pd(p, three, 8), y = _mm256_i32gather_pd(p + 1, three, 8),
+                z = _mm256_i32gather_pd(p + 2, three, 8);
+  __m256d s = _mm256_mul_pd(_mm256_sub_pd(z, _mm256_set1_pd(g->z0)), _mm256_set1_pd(g->inv_dz));
+  s = _mm256_and_pd(_mm256_cmp_pd(s, zero, _CMP_GT_OQ), s); /* !(s > 0): 0, NaN too */
+  const __m256d smax = _mm256_set1_pd(g->smax);
+  s = _mm256_blendv_pd(s, smax, _mm256_cmp_pd(s, smax, _CMP_GT_OQ));
+  const __m128i ri = _mm256_cvttpd_epi32(s);
+  const __m256d w = _mm256_sub_pd(s, _mm256_cvtepi32_pd(ri));
+  const __m128i ro = _mm_slli_epi32(ri, 4); /* ROW = 16 doubles */
+  _Static_assert(ROW == 16, "the row offset is a shift by 4");
+  const double *rows = g->rows;
+#define ROWV(X)                                                                                    \
+  _mm256_add_pd(_mm256_i32gather_pd(rows + (X), ro, 8),                                            \
+                _mm256_mul_pd(w, _mm256_i32gather_pd(rows + R_D + (X), ro, 8)))
+  const __m256d c = ROWV(R_C), su = ROWV(R_SU), sv = ROWV(R_SV), sw = ROWV(R_SW);
+  const __m256d xp = _mm256_add_pd(_mm256_mul_pd(x, _mm256_set1_pd(g->dir[0])),
+                                   _mm256_mul_pd(y, _mm256_set1_pd(g->dir[1])));
+  const int K = g->n_lev;
+  __m128i lv = _mm_setzero_si128();
+  __m128 wl = _mm_setzero_ps();
+  if (K > 1) {
+    const __m256d lam = ROWV(R_LAM);
+    lv = _mm_min_epi32(_mm256_cvttpd_epi32(lam), _mm_set1_epi32(K - 2));
+    wl = _mm256_cvtpd_ps(_mm256_sub_pd(lam, _mm256_cvtepi32_pd(lv)));
+  }
+#undef ROWV
+  const __m256d xi = _mm256_sub_pd(xp, _mm256_mul_pd(c, _mm256_set1_pd(t)));
+  const int ng = g->n_groups;
+  int o0[N_GROUPS][4], o1[N_GROUPS][4];
+  float f[N_GROUPS][4];
+  const __m128i l4 = _mm_slli_epi32(lv, 2), k4 = _mm_set1_epi32(4 * K);
+  for (int k = 0; k < ng; k++) {
+    const gust_group *G = &g->grp[k];
+    const __m256d sx = _mm256_mul_pd(xi, _mm256_set1_pd(G->inv_dxi));
+    const __m256d fl = _mm256_round_pd(sx, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m256d big = _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), fl),
+                                      _mm256_set1_pd(2147483000.0), _CMP_NLT_UQ);
+    if (_mm256_movemask_pd(big)) return 0;
+    const __m128i kk = _mm256_cvttpd_epi32(fl), mask = _mm_set1_epi32((int)G->mask);
+    _mm_storeu_ps(f[k], _mm256_cvtpd_ps(_mm256_sub_pd(sx, fl)));
+    const __m128i i0 = _mm_and_si128(kk, mask);
+    const __m128i i1 = _mm_and_si128(_mm_add_epi32(kk, _mm_set1_epi32(1)), mask);
+    _mm_storeu_si128((__m128i *)o0[k], _mm_add_epi32(_mm_mullo_epi32(i0, k4), l4));
+    _mm_storeu_si128((__m128i *)o1[k], _mm_add_epi32(_mm_mullo_epi32(i1, k4), l4));
+  }
+  float wls[4];
+  _mm_storeu_ps(wls, wl);
+  __m128 acc[4];
+  for (int j = 0; j < 4; j++) { /* the reads and blends, per node (field_at_r) */
+    __m128 a = _mm_setzero_ps();
+    for (int k = 0; k < ng; k++) {
+      const float *v0 = g->grp[k].val + o0[k][j], *v1 = g->grp[k].val + o1[k][j];
+      const __m128 fk = _mm_set1_ps(f[k][j]);
+      const __m128 x0 = _mm_loadu_ps(v0), x1 = _mm_loadu_ps(v1);
+      __m128 v = _mm_add_ps(x0, _mm_mul_ps(fk, _mm_sub_ps(x1, x0)));
+      if (K > 1) {
+        const __m128 y0 = _mm_loadu_ps(v0 + 4), y1 = _mm_loadu_ps(v1 + 4);
+        const __m128 yv = _mm_add_ps(y0, _mm_mul_ps(fk, _mm_sub_ps(y1, y0)));
+        v = _mm_add_ps(v, _mm_mul_ps(_mm_set1_ps(wls[j]), _mm_sub_ps(yv, v)));
+      }
+      a = _mm_add_ps(a, v);
+    }
+    acc[j] = a;
+  }
+  _MM_TRANSPOSE4_PS(acc[0], acc[1], acc[2], acc[3]); /* u, v, w (and 0) of the four nodes */
+  const __m256d rr = _mm256_set1_pd(r);
+  const __m256d gu = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[0])), su);
+  const __m256d gv = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[1])), sv);
+  const __m256d gw = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[2])), sw);
+  const __m256d dx = _mm256_set1_pd(g->dir[0]), dy = _mm256_set1_pd(g->dir[1]);
+  /* the ground (sigma 0 for u, v and w): 0 */
+  const __m256d air = _mm256_or_pd(
+      _mm256_or_pd(_mm256_cmp_pd(su, zero, _CMP_NEQ_UQ), _mm256_cmp_pd(sv, zero, _CMP_NEQ_UQ)),
+      _mm256_cmp_pd(sw, zero, _CMP_NEQ_UQ));
+  double o[3][4];
+  _mm256_storeu_pd(o[0],
+                   _mm256_and_pd(air, _mm256_sub_pd(_mm256_mul_pd(gu, dx), _mm256_mul_pd(gv, dy))));
+  _mm256_storeu_pd(o[1],
+                   _mm256_and_pd(air, _mm256_add_pd(_mm256_mul_pd(gu, dy), _mm256_mul_pd(gv, dx))));
+  _mm256_storeu_pd(o[2], _mm256_and_pd(air, gw));
+  for (int j = 0; j < 4; j++) {
+    e[3 * j] = o[0][j];
+    e[3 * j + 1] = o[1][j];
+    e[3 * j + 2] = o[2][j];
+  }
+  return 1;
+}
+#endif
+
 /* A window change: per coordinate over contiguous arrays (vectorised), the velocity since the
  * last change ((pos - last) inv_el, 0 when !next), the predicted point pa = pos + v (t1 - t),
  * last = pos and the line's start (the previous end value, or the field at the node at t0
@@ -1051,7 +1161,13 @@ window_fill(const sim_gust *g, int n, const double *restrict pos, double *restri
     last[i] = pos[i];
     val[i] = g1[i];
   }
-  for (int k = 0; k < n; k++) { /* per node: the field at t1 at its predicted point */
+  int k = 0;
+#if SIM_GUST_AVX2
+  if (g->simd) /* four nodes at once where the CPU has AVX2 (the same numbers) */
+    for (; k + 4 <= n; k += 4)
+      if (!fill4_avx2(g, pa + 3 * k, t1, r1, g1 + 3 * k)) break;
+#endif
+  for (; k < n; k++) { /* per node: the field at t1 at its predicted point */
     double *e = g1 + 3 * k;
     point_at(g, pa + 3 * k, &q);
     if (q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0) /* no turbulence there (the ground) */
