@@ -422,6 +422,45 @@ static int choose_levels(const sim_gust *g, double h0, double h1, int nmax, doub
 /* Four doubles as one value (GCC/Clang vector extension, as v4f below). */
 typedef double v4d __attribute__((vector_size(32)));
 
+/* cc[i] = cos(x_i) cp_i - sin(x_i) sp_i, x_i = x[i] a place on the unit circle cs (cos, sin of
+ * 2 pi x / nc interleaved), for i < n; then x[i] advances by m[i] (mod nc, ncm = nc - 1): the
+ * lines' cos(Omega xi_k + phi) at successive entries k. */
+#if SIM_GUST_AVX2
+/* Four lines at once (gathers from the circle), the same operations as circle(). */
+__attribute__((target("avx2"))) static int circle_avx2(int n, int32_t *x, const int32_t *m,
+                                                       const double *cp, const double *sp,
+                                                       const double *cs, int32_t ncm, double *cc) {
+  const __m128i mask = _mm_set1_epi32(ncm);
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m128i xi = _mm_loadu_si128((const __m128i *)(x + i)), x2 = _mm_slli_epi32(xi, 1);
+    const __m256d c = _mm256_i32gather_pd(cs, x2, 8), s = _mm256_i32gather_pd(cs + 1, x2, 8);
+    _mm256_storeu_pd(cc + i, _mm256_sub_pd(_mm256_mul_pd(c, _mm256_loadu_pd(cp + i)),
+                                           _mm256_mul_pd(s, _mm256_loadu_pd(sp + i))));
+    _mm_storeu_si128(
+        (__m128i *)(x + i),
+        _mm_and_si128(_mm_add_epi32(xi, _mm_loadu_si128((const __m128i *)(m + i))), mask));
+  }
+  return i;
+}
+#endif
+
+static inline void circle(int simd, int n, int32_t *restrict x, const int32_t *restrict m,
+                          const double *restrict cp, const double *restrict sp,
+                          const double *restrict cs, int32_t ncm, double *restrict cc) {
+  int i = 0;
+#if SIM_GUST_AVX2
+  if (simd) i = circle_avx2(n, x, m, cp, sp, cs, ncm, cc);
+#else
+  (void)simd;
+#endif
+  for (; i < n; i++) {
+    const double *u = cs + 2 * (size_t)x[i];
+    cc[i] = u[0] * cp[i] - u[1] * sp[i];
+    x[i] = (x[i] + m[i]) & ncm;
+  }
+}
+
 /* Fills group gi's tables from the levels' amplitudes lv (as choose_levels leaves them) and
  * the unit circle cs (cos, sin of 2 pi k / nc, interleaved; nc a multiple of the group's n).
  * Entry by entry: per component, the group's lines' cos(Omega xi_k + phi) (their index m k
@@ -439,8 +478,8 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
   if (g->n_lines[2] > nmx) nmx = g->n_lines[2];
   /* per component: the group's lines (step m on the circle, phase cos/sin), amplitudes
    * line-major */
-  int64_t *m = malloc(sizeof(int64_t) * 3 * (size_t)(nmx + 1));
-  double *ph = malloc(sizeof(double) * 6 * (size_t)(nmx + 1));
+  int32_t *m = malloc(sizeof(int32_t) * 6 * (size_t)(nmx + 1)), *x = m + 3 * (size_t)(nmx + 1);
+  double *ph = malloc(sizeof(double) * 6 * (size_t)(nmx + 1)), *sp = ph + 3 * (size_t)(nmx + 1);
   double *restrict cc = malloc(sizeof(double) * (size_t)(nmx + 1));
   v4d *at = aligned_alloc(sizeof(v4d), sizeof(v4d) * 3 * (size_t)(nmx + 1) * (size_t)(Kp / 4));
   if (!m || !ph || !cc || !at) {
@@ -457,9 +496,10 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
       const gust_line *L = &g->lines[j][i];
       if (L->group != gi) continue;
       const size_t r = (size_t)j * (nmx + 1) + ng[j];
-      m[r] = llround(L->omega / G->q) * stride; /* the omega is an exact multiple of q */
-      ph[2 * r] = cos(L->phase);
-      ph[2 * r + 1] = sin(L->phase);
+      m[r] = (int32_t)(llround(L->omega / G->q) * stride); /* omega: a multiple of q */
+      x[r] = 0;
+      ph[r] = cos(L->phase);
+      sp[r] = sin(L->phase);
       for (int b = 0; b < Kp / 4; b++)
         for (int q = 0; q < 4; q++) {
           int l = 4 * b + q;
@@ -473,12 +513,7 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
     float *e = G->val + (size_t)k * 4 * (size_t)K;
     for (int j = 0; j < 3; j++) {
       const size_t r0 = (size_t)j * (nmx + 1);
-      const int64_t *restrict mj = m + r0;
-      const double *restrict pj = ph + 2 * r0;
-      for (int i = 0; i < ng[j]; i++) { /* (m k mod n) (nc / n): its place on the circle */
-        const double *u = cs + 2 * ((mj[i] * k) & (nc - 1));
-        cc[i] = u[0] * pj[2 * i] - u[1] * pj[2 * i + 1];
-      }
+      circle(g->simd, ng[j], x + r0, m + r0, ph + r0, sp + r0, cs, (int32_t)(nc - 1), cc);
       const v4d *a = at + r0 * (size_t)nb;
       int b = 0;
       for (; b + 2 <= nb; b += 2) { /* two blocks of four levels per pass over the lines */
