@@ -1048,6 +1048,16 @@ void sim_gust_cache_set_step(const sim_gust *g, double *cache, double dt) {
   cache[1] = mw;
 }
 
+int sim_gust_set_simd(sim_gust *g, int on) {
+#if SIM_GUST_AVX2
+  g->simd = on && __builtin_cpu_supports("avx2") ? 1 : 0;
+#else
+  (void)on;
+  g->simd = 0;
+#endif
+  return g->simd;
+}
+
 double sim_gust_wind_dt(const sim_gust *g) {
   return g && g->n_groups ? g->dtw : 0.0;
 }

@@ -117,6 +117,10 @@ void sim_gust_cache_set_step(const sim_gust *g, double *cache, double dt);
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes); /* doubles; 0 = no cache needed */
 void sim_gust_cache_reset(double *cache);                   /* NULL is fine */
 double sim_gust_wind_dt(const sim_gust *g);                 /* dt_w (s); 0 = no turbulence */
+/* Whether window fills take four nodes at once with AVX2 (the default where the CPU has it;
+ * the same numbers either way): on = 0 forces the per-node code (tests, benchmarks). Returns
+ * the setting in force. Set it before runs use g. */
+int sim_gust_set_simd(sim_gust *g, int on);
 
 /* The perturbation at one point, inertial (m/s) (3): the same numbers as sim_gust_add. */
 void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[3]);

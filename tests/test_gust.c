@@ -433,6 +433,68 @@ static void test_tables_pinned(void **state) {
   assert_true(h[1] == pinned[1]);
 }
 
+/* The window fill's four-node AVX2 path (fill4_avx2) gives the per-node code's numbers bit for
+ * bit: two caches on the same calls, one with each path, 13 nodes (three blocks of four and
+ * one left over) from below the ground to 1000 m moving at up to ~3 m/s, steps inside the
+ * window and longer than it; von Karman with 11 levels, with one level (constant scale
+ * lengths) and Dryden. */
+static void test_fill_simd_matches_scalar(void **state) {
+  (void)state;
+  for (int v = 0; v < 3; v++) {
+    sim_wind_def w = vk_wind(10.0);
+    if (v == 1)
+      for (int j = 0; j < 3; j++)
+        w.turbulence.scale_length_m[j] = 150.0;
+    if (v == 2) w.turbulence.model = SIM_TURB_DRYDEN;
+    sim_gust *g = make(&w, 5);
+    if (!sim_gust_set_simd(g, 1)) {
+      print_message("no AVX2 on this CPU: the per-node fill only\n");
+      sim_gust_free(g);
+      return;
+    }
+    enum { NN = 13 };
+    const size_t cs = sim_gust_cache_size(g, NN);
+    double *ca = calloc(cs, sizeof(double)), *cb = calloc(cs, sizeof(double));
+    sim_gust_cache_reset(ca);
+    sim_gust_cache_reset(cb);
+    double pos[3 * NN], a[3 * NN], b[3 * NN], diff = 0.0;
+    long differ = 0;
+    for (int s = 0; s < 6000; s++) {
+      const double dt = s < 3000 ? 0.004 : 0.02, t = s < 3000 ? dt * s : 12.0 + dt * (s - 3000);
+      if (s == 0 || s == 3000) {
+        sim_gust_cache_set_step(g, ca, dt);
+        sim_gust_cache_set_step(g, cb, dt);
+      }
+      for (int n = 0; n < NN; n++) {
+        pos[3 * n] = 90.0 * n - 400.0 + 2.5 * t + 3.0 * sin(0.7 * t + n);
+        pos[3 * n + 1] = 20.0 * n + 2.0 * cos(0.5 * t + 2 * n);
+        pos[3 * n + 2] = n == 0 ? 0.0 : (n == 1 ? -3.0 : 80.0 * n - 40.0 + 4.0 * sin(0.3 * t + n));
+      }
+      memset(a, 0, sizeof a);
+      memset(b, 0, sizeof b);
+      sim_gust_set_simd(g, 1);
+      sim_gust_add_cached(g, ca, t, NN, pos, a);
+      sim_gust_set_simd(g, 0);
+      sim_gust_add_cached(g, cb, t, NN, pos, b);
+      if (memcmp(a, b, sizeof a) != 0) differ++;
+      for (int i = 0; i < 3 * NN; i++)
+        diff = fmax(diff, fabs(a[i] - b[i]));
+    }
+    double rms = 0.0;
+    for (int i = 6; i < 3 * NN; i++) /* something was computed (nodes 0, 1: the ground, 0) */
+      rms += a[i] * a[i];
+    print_message("variant %d: %ld of 6000 calls differ, largest difference %.3g m/s, |gust| %.3g "
+                  "m/s\n",
+                  v, differ, diff, sqrt(rms));
+    assert_int_equal(differ, 0);
+    assert_true(rms > 0.0);
+    assert_true(a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0 && a[3] == 0.0);
+    free(ca);
+    free(cb);
+    sim_gust_free(g);
+  }
+}
+
 /* User overrides: constant intensities and scale lengths need one level, and the
  * std follows the given intensity; the number of bands changes the line count. */
 static void test_overrides(void **state) {
@@ -782,6 +844,7 @@ int main(void) {
       cmocka_unit_test(test_seeds),
       cmocka_unit_test(test_tables_match_direct_sum),
       cmocka_unit_test(test_tables_pinned),
+      cmocka_unit_test(test_fill_simd_matches_scalar),
       cmocka_unit_test(test_overrides),
       cmocka_unit_test(test_deterministic_gusts),
       cmocka_unit_test(test_series),
