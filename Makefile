@@ -205,11 +205,13 @@ $(BUILD)/bench_traj: $(BUILD)/tests/bench/bench_traj.o $(BUILD)/tests/http_clien
 
 # callgrind instructions per simulated second of the LAR turbulent example, with and without
 # the turbulence, RK4 1 ms and auto, ros2 10 and 20 ms, and the derivative calls alone at 10
-# and 20 ms (load-independent; needs valgrind)
+# and 20 ms (load-independent; needs valgrind); then the wall and CPU time of whole 600 s runs
+# at the same steps, with and without, 5 interleaved rounds (the load printed)
 bench-turb: deps
 	@sh tools/deps.sh /usr/bin/valgrind:valgrind
 	@$(MAKE) --no-print-directory $(BUILD)/bench_turb
 	sh tools/bench_turb.sh $(BUILD)/bench_turb 0.001 auto 0.01:ros2 0.02:ros2
+	$(BUILD)/bench_turb wall 5 600 0.001 auto 0.01:ros2 0.02:ros2
 
 # callgrind instructions per node-step of the line kernel (load-independent; needs valgrind)
 # The 6-DOF body's cost in callgrind instructions (tools/bench_sixdof.sh; needs valgrind).
