@@ -231,6 +231,9 @@ void sim_implicit_stiffness(const sim_model *m, const sim_data *d, const double 
   }
 }
 
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+__attribute__((target_clones("avx2", "default")))
+#endif
 int sim_implicit_factor(const sim_model *m, sim_data *d, double h) {
   sim_implicit_elements(m, d, h, d->imp_el);
   const hubs H = hubs_of(m, d);
@@ -497,6 +500,11 @@ AT_INLINE void line_back(const sim_model *m, sim_data *d, const hubs *H, int l, 
     break;                                                                                         \
   }
 
+/* Elementwise and fixed-order (no reassociation, no contraction): the AVX2 clone gives the same
+ * numbers as the default one. */
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+__attribute__((target_clones("avx2", "default")))
+#endif
 void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   const double gh = SIM_ROS2_GAMMA * h;
   const int nf = m->n_free;
@@ -566,6 +574,9 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
     rx[i] += gh * rv[i];
 }
 
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+__attribute__((target_clones("avx2", "default")))
+#endif
 int sim_implicit_step_ros2(const sim_model *m, sim_data *d, double dt) {
   const int ns = m->n_state;
   double *y = d->y, *k1 = d->k[0], *k2 = d->k[1], *yt = d->ytmp;
