@@ -161,14 +161,15 @@ static int set_line_length(const sim_model *m, sim_data *d, int line, double len
   const int e0 = m->line_elem0[line], ne = m->lines[line].n_elements;
   const double s = length_m / m->lines[line].length_m, inv_s = 1.0 / s; /* element scale */
   d->line_length[line] = length_m;
+  /* lu, 1/lu and kd are the only fields that change: they are written to the kernel's
+     structure-of-arrays copies too (what sim_data_sync_elements would do) */
   for (int k = e0; k < e0 + ne; k++) {
     const sim_element *e = &m->elements[k];
     sim_element *el = &d->elements[k];
-    el->lu = e->lu * s;
-    el->inv_lu = e->inv_lu * inv_s;
-    el->kd = d->elem_broken[k] ? 0.0 : e->kd * s; /* a removed element stays removed */
+    el->lu = d->el_lu[k] = e->lu * s;
+    el->inv_lu = d->el_inv_lu[k] = e->inv_lu * inv_s;
+    el->kd = d->el_kd[k] = d->elem_broken[k] ? 0.0 : e->kd * s; /* removed stays removed */
   }
-  sim_data_sync_elements(d, e0, e0 + ne);
   const double lm = d->line_mass_length[line];
   if (fabs(length_m - lm) <= lag_rel * lm) return 0; /* masses lag (sim/system.h) */
   d->line_mass_length[line] = length_m;
