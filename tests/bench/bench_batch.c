@@ -48,6 +48,71 @@ static int cmp(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
+/* The batch def through an in-process service with `workers` workers (trajectories stored as
+ * the scenarios say): the wall time from the POST to the end, the runs' summed wall times, the
+ * run count and the data directory's size (MB). Returns 0. */
+static int service_batch(const char *def, int workers, double *wall, double *runs_wall, int *n_runs,
+                         double *mb) {
+  char dir[] = "/tmp/aerotether-bench-batch-XXXXXX";
+  if (!mkdtemp(dir)) return 1;
+  server_config cfg = server_default_config();
+  cfg.port = 0;
+  cfg.data_dir = dir;
+  cfg.workers = workers;
+  cfg.http_threads = 2;
+  cfg.render_threads = 1;
+  cfg.max_body_bytes = 8u << 20;
+  server *srv = NULL;
+  char err[256];
+  if (server_start(&cfg, &srv, err, sizeof err)) {
+    fprintf(stderr, "bench_batch: %s\n", err);
+    return 1;
+  }
+  port = server_port(srv);
+  double t0 = now_s();
+  resp r = post("/v1/batches", def);
+  cJSON *o = json(&r);
+  char id[64], path[128];
+  snprintf(id, sizeof id, "%s", jstr(o, "id"));
+  cJSON_Delete(o);
+  resp_free(&r);
+  snprintf(path, sizeof path, "/v1/batches/%s", id);
+  for (;;) {
+    r = get(path);
+    o = json(&r);
+    int done = strcmp(jstr(o, "status"), "running") != 0;
+    cJSON_Delete(o);
+    resp_free(&r);
+    if (done) break;
+    usleep(20000);
+  }
+  *wall = now_s() - t0;
+  snprintf(path, sizeof path, "/v1/batches/%s/table", id);
+  r = get(path);
+  o = json(&r);
+  *runs_wall = 0;
+  *n_runs = 0;
+  const cJSON *row;
+  cJSON_ArrayForEach(row, cJSON_GetObjectItem(o, "rows")) {
+    *runs_wall += cJSON_GetObjectItem(row, "wall_s")->valuedouble;
+    (*n_runs)++;
+  }
+  cJSON_Delete(o);
+  resp_free(&r);
+  server_stop(srv);
+  char cmd[160];
+  *mb = 0;
+  snprintf(cmd, sizeof cmd, "du -sm %s", dir);
+  FILE *du = popen(cmd, "r");
+  if (du) {
+    if (fscanf(du, "%lf", mb) != 1) *mb = 0;
+    pclose(du);
+  }
+  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+  if (system(cmd) != 0) fprintf(stderr, "bench_batch: cannot remove %s\n", dir);
+  return 0;
+}
+
 int main(void) {
   const char *env = getenv("BENCH_BATCH_DURATION_S");
   double duration = env ? atof(env) : 20.0;
@@ -108,62 +173,44 @@ int main(void) {
          w2[0] * 600.0 / duration, w2[0] * 600.0 / duration / 60);
 
   /* the service, 1 worker */
-  char dir[] = "/tmp/aerotether-bench-batch-XXXXXX";
-  if (!mkdtemp(dir)) return 1;
-  server_config cfg = server_default_config();
-  cfg.port = 0;
-  cfg.data_dir = dir;
-  cfg.workers = 1;
-  cfg.http_threads = 2;
-  cfg.render_threads = 1;
-  cfg.max_body_bytes = 8u << 20;
-  server *srv = NULL;
-  char err[256];
-  if (server_start(&cfg, &srv, err, sizeof err)) {
-    fprintf(stderr, "bench_batch: %s\n", err);
-    return 1;
-  }
-  port = server_port(srv);
-  double t0 = now_s();
-  resp r = post("/v1/batches", def);
-  cJSON *o = json(&r);
-  char id[64], path[128];
-  snprintf(id, sizeof id, "%s", jstr(o, "id"));
-  cJSON_Delete(o);
-  resp_free(&r);
-  snprintf(path, sizeof path, "/v1/batches/%s", id);
-  for (;;) {
-    r = get(path);
-    o = json(&r);
-    int done = strcmp(jstr(o, "status"), "running") != 0;
-    cJSON_Delete(o);
-    resp_free(&r);
-    if (done) break;
-    usleep(20000);
-  }
-  double batch_wall = now_s() - t0;
-  snprintf(path, sizeof path, "/v1/batches/%s/table", id);
-  r = get(path);
-  o = json(&r);
-  double runs_wall = 0;
-  int n = 0;
-  const cJSON *row;
-  cJSON_ArrayForEach(row, cJSON_GetObjectItem(o, "rows")) {
-    runs_wall += cJSON_GetObjectItem(row, "wall_s")->valuedouble;
-    n++;
-  }
-  cJSON_Delete(o);
-  resp_free(&r);
-  server_stop(srv);
-  char cmd[128];
-  snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
-  if (system(cmd) != 0) fprintf(stderr, "bench_batch: cannot remove %s\n", dir);
+  double batch_wall, runs_wall, mb;
+  int n;
+  if (service_batch(def, 1, &batch_wall, &runs_wall, &n, &mb)) return 1;
   double over = (batch_wall - runs_wall) / (n ? n : 1);
   printf("service, 1 worker: %d runs in %.2f s (%.0f runs/hour), runs %.2f s summed\n", n,
          batch_wall, n / batch_wall * 3600, runs_wall);
   printf("service batch overhead: %.1f ms per run = %.3f%% of a 60 s run (goal < 2%%), "
          "%.1f%% of these %.2f s runs\n",
          1e3 * over, 100 * over / 60.0, 100 * over / per_run, per_run);
+
+  /* the whole grid as shipped (600 s runs; issue 15: <= 20 s on 2 cores with trajectories off,
+     <= 40 s with them): the local executor on 2 threads (no trajectories), then the service on 2
+     workers (trajectories stored). BENCH_BATCH_FULL=0 skips it. */
+  const char *full = getenv("BENCH_BATCH_FULL");
+  if (!full || atoi(full) != 0) {
+    char *def600 = grid_definition(600.0);
+    api_batch *b600 = NULL;
+    api_errors *e600 = calloc(1, sizeof *e600);
+    if (!def600 || api_batch_parse(def600, strlen(def600), "api/examples", 0, &b600, e600))
+      return 1;
+    free(e600);
+    loadavg("before the full grid");
+    api_batch_outcome o6;
+    if (api_batch_exec(b600, 2, api_batch_run_sim, NULL, NULL, &o6)) return 1;
+    int ok6 = 0;
+    for (int i = 0; i < o6.n; i++)
+      ok6 += o6.res[i].state == API_BATCH_SUCCEEDED;
+    printf("full grid (60 x 600 s, as shipped), local, 2 threads, trajectories off: %.2f s wall, "
+           "%d/%d ok (goal <= 20 s)\n",
+           o6.wall_s, ok6, o6.n);
+    api_batch_outcome_free(&o6);
+    if (service_batch(def600, 2, &batch_wall, &runs_wall, &n, &mb)) return 1;
+    printf("full grid, service, 2 workers, trajectories stored: %.2f s wall, %d runs, %.0f MB "
+           "(goal <= 40 s)\n",
+           batch_wall, n, mb);
+    api_batch_free(b600);
+    free(def600);
+  }
   loadavg("after");
   api_batch_free(b);
   free(def);
