@@ -49,6 +49,22 @@ static void step(decimal *q, int up) {
   }
 }
 
+/* x as printf's "%+03d" (sign = 1) or "%d" into s; its length. */
+static int exponent(int x, int sign, char *s) {
+  int k = 0, a = abs(x);
+  if (x < 0 || sign) s[k++] = x < 0 ? '-' : '+';
+  if (sign && a < 10) s[k++] = '0';
+  char t[8];
+  int n = 0;
+  do
+    t[n++] = (char)('0' + a % 10);
+  while (a /= 10);
+  while (n)
+    s[k++] = t[--n];
+  s[k] = 0;
+  return k;
+}
+
 /* q as "d.ddde+x" for strtod. */
 static void scientific(const decimal *q, char *s) {
   int n = 0;
@@ -56,7 +72,8 @@ static void scientific(const decimal *q, char *s) {
   s[n++] = '.';
   memcpy(s + n, q->d + 1, (size_t)(q->p - 1));
   n += q->p - 1;
-  snprintf(s + n, 16, "e%d", q->x);
+  s[n++] = 'e';
+  exponent(q->x, 0, s + n);
 }
 
 /* q as %.Pg prints it (P = max(15, q's digits)): trailing zeros dropped, fixed notation for
@@ -73,7 +90,8 @@ static int g_style(const decimal *q, int neg, char *buf) {
       memcpy(buf + k, q->d + 1, (size_t)(n - 1));
       k += n - 1;
     }
-    return k + snprintf(buf + k, 16, "e%c%02d", q->x < 0 ? '-' : '+', abs(q->x));
+    buf[k++] = 'e';
+    return k + exponent(q->x, 1, buf + k);
   }
   if (q->x < 0) {
     buf[k++] = '0';
@@ -145,23 +163,24 @@ static int decimal_reads_back(double a, const decimal *q, int dist, double h) {
 #if defined(__SIZEOF_INT128__)
 __extension__ typedef unsigned __int128 u128;
 
-/* The integer path (1e-5 <= a < 2^53 with a significand mp = 2^52 + m not a power of two):
- * a = mp 2^q (q <= 0); the decimals that read back as a are those strictly inside
+/* The integer path (about 1e-14 <= a < 2^53, a significand mp = 2^52 + m not a power of
+ * two): a = mp 2^q (q <= 0); the decimals that read back as a are those strictly inside
  * (a - 2^(q-1), a + 2^(q-1)), the ends included when mp is even (ties go to the even
  * significand). Scaled by 10^k0 (k0 = 17 - x0, x0 <= floor(log10 a) <= x0 + 1: 18 or 19
  * digits, where at least one decimal always lies inside) the ends are (2 mp -+ 1) 10^k0 /
- * 2^s with s = 1 - q: exact in 128 bits (2^54 10^22 < 2^128). The integers n_lo..n_hi inside
- * are then thinned by 10 while a multiple of 10 remains (the shortest), and of those left
- * the nearest to a is taken (exact: 2 mp 10^k0 / 2^s rounded half to even). 0 when a is out
- * of its range. */
+ * 2^s with s = 1 - q, that is (2 mp -+ 1) 5^k0 / 2^(s - k0) when s > k0: exact in 128 bits
+ * (2^54 10^22 and 2^54 5^31 < 2^128). The integers n_lo..n_hi inside are then thinned by 10
+ * while a multiple of 10 remains (the shortest), and of those left the nearest to a is taken
+ * (exact: 2 mp 10^k0 / 2^s rounded half to even). 0 when a is out of its range. */
 static int integer_path(uint64_t mp, int q, int neg, char *buf) {
   int E = q + 52; /* 2^E <= a < 2^(E+1) */
   int x0 = (int)floor((double)E * 0.30102999566398120);
-  int k0 = 17 - x0, s = 1 - q;
-  if (q > 0 || k0 > 22) return 0;
-  u128 p10 = 1;
+  int k0 = 17 - x0, s = 1 - q, five = s > k0;
+  if (q > 0 || k0 > (five ? 31 : 22)) return 0;
+  u128 p10 = 1; /* 5^k0 or 10^k0 */
   for (int i = 0; i < k0; i++)
-    p10 *= 10;
+    p10 *= five ? 5 : 10;
+  if (five) s -= k0;
   u128 lo = (u128)(2 * mp - 1) * p10, hi = (u128)(2 * mp + 1) * p10, c = (u128)(2 * mp) * p10;
   u128 mask = ((u128)1 << s) - 1;
   int odd = (int)(mp & 1);

@@ -9,7 +9,7 @@
  * as before; callers that must not print those (JSON) test isfinite first.
  *
  * How (three paths, every one exact):
- * - 2^-16 <= |v| < 2^53 (most of a trajectory's values), significand not a power of two, a
+ * - 1e-14 <= |v| < 2^53 (99% of a trajectory's values), significand not a power of two, a
  *   compiler with 128-bit integers: integer arithmetic only (api/numtext.c integer_path):
  *   the interval of decimals that read back as v, scaled by a power of ten, has exact
  *   128-bit ends; the shortest integers inside and the nearest of them follow. ~100 ns.

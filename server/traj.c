@@ -47,6 +47,8 @@ struct traj_reader {
   long nrow;               /* data rows of the window read */
   char *out;
   size_t len, off, cap;
+  char **keys;     /* NDJSON: each selected column's escaped "name": (nsel), made once */
+  size_t *key_len; /* their lengths */
 };
 
 static int put(traj_reader *r, const char *s, size_t n) {
@@ -202,6 +204,24 @@ static int emit_header(traj_reader *r) {
   return rc;
 }
 
+/* The escaped keys of the NDJSON rows, once per response (escaping every name on every row
+ * cost more than formatting its number). 0, or -1 when out of memory. */
+static int ndjson_keys(traj_reader *r) {
+  r->keys = calloc((size_t)r->nsel, sizeof *r->keys);
+  r->key_len = calloc((size_t)r->nsel, sizeof *r->key_len);
+  if (!r->keys || !r->key_len) return -1;
+  for (int s = 0; s < r->nsel; s++) {
+    traj_reader k = {0}; /* put() only grows out/len/cap */
+    if (put_json_string(&k, r->names[r->sel[s]]) || put(&k, ":", 1)) {
+      free(k.out);
+      return -1;
+    }
+    r->keys[s] = k.out;
+    r->key_len[s] = k.len;
+  }
+  return 0;
+}
+
 static int emit_row(traj_reader *r) {
   int rc = 0;
   switch (r->q.format) {
@@ -213,11 +233,11 @@ static int emit_row(traj_reader *r) {
     rc |= put(r, "\n", 1);
     break;
   case TRAJ_NDJSON:
+    if (!r->keys && ndjson_keys(r)) return -1;
     rc |= put(r, "{", 1);
     for (int s = 0; s < r->nsel; s++) {
       if (s) rc |= put(r, ",", 1);
-      rc |= put_json_string(r, r->names[r->sel[s]]);
-      rc |= put(r, ":", 1);
+      rc |= put(r, r->keys[s], r->key_len[s]);
       rc |= put_json_number(r, api_traj_row_col(r->row, r->sel[s]));
     }
     rc |= put(r, "}\n", 2);
@@ -366,6 +386,10 @@ void traj_close(traj_reader *r) {
   free(r->slot_row);
   free(r->slot_val);
   free(r->slot_order);
+  for (int s = 0; r->keys && s < r->nsel; s++)
+    free(r->keys[s]);
+  free(r->keys);
+  free(r->key_len);
   free(r);
 }
 

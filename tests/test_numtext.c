@@ -163,10 +163,10 @@ static void test_round_trip_shortest_nearest(void **state) {
       }
       random_double(&x);
     }
-  /* the integer path's range (2^-17 .. 2^57, both signs, past both of its ends) */
+  /* the integer path's range (2^-56 .. 2^57, both signs, past both of its ends) */
   for (int i = 0; i < 200000; i++) {
     random_double(&x);
-    uint64_t u = (x >> 63) << 63 | (uint64_t)(1023 - 20 + (int)(x % 78)) << 52 | x >> 12;
+    uint64_t u = (x >> 63) << 63 | (uint64_t)(1023 - 56 + (int)(x % 114)) << 52 | x >> 12;
     double v;
     memcpy(&v, &u, sizeof v);
     check_one(v);
