@@ -11,6 +11,13 @@
 
 #include "sim/consts.h"
 
+#if defined(__x86_64__) && !defined(SIM_NO_AVX2)
+#include <immintrin.h>
+#define SIM_GUST_AVX2 1
+#else
+#define SIM_GUST_AVX2 0
+#endif
+
 /* ---- von Karman (seed 000 eq 14-16, one-sided forms of PHYSICS.md 4) ---- */
 
 #define VK_A       1.339  /* a of eq 16: makes the spectra integrate to sigma^2 */
@@ -189,17 +196,17 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define LEVEL_TOL       0.01      /* rms relative amplitude error of the level interpolation */
 #define LEVEL_MAX       32
 #define LEVEL_SAMPLES   96
-#define ROW             8    /* doubles per height row */
+#define ROW             16 /* doubles per height row: 6 values, 2 pad, their 6 differences, 2 pad */
 #define WIND_DT_MIN     1e-4 /* bounds of the cached path's wind time step (s) */
 #define WIND_DT_MAX     0.05
 #define WINDOW_TOL      0.002 /* rms error of the cached path's time interpolation / rms gust */
 #define WINDOW_TURN_MAX 1.5   /* the fastest line turns by at most this in one wind step (rad) */
 #define WINDOW_HEIGHTS  9 /* heights (geometric over the levels' range) the bound is checked at */
 /* doubles per node: the window's line (value, slope: 3 + 3, read at every call), the value at
- * the window's end (3), the position at the last window change (3) */
-#define CACHE_NODE 12
+ * the window's end (3), the position at the last window change (3), the predicted point (3) */
+#define CACHE_NODE 15
 #define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
-enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE };
+enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE, R_D = 8 }; /* R_D + x: row r + 1's x - row r's */
 
 typedef struct gust_group {
   int n;          /* entries per level (power of two); 0 = no lines */
@@ -252,6 +259,7 @@ struct sim_gust {
   size_t table_bytes;
   double dtw, inv_dtw; /* wind time step of the cached path (s), its inverse */
   double ramp_s;       /* the turbulence's ramp-in (s); 0 = none */
+  int simd;            /* 1: window fills take four nodes at once with AVX2 (fill4_avx2) */
 };
 
 static int is_pow2_ok(int64_t n) {
@@ -414,6 +422,45 @@ static int choose_levels(const sim_gust *g, double h0, double h1, int nmax, doub
 /* Four doubles as one value (GCC/Clang vector extension, as v4f below). */
 typedef double v4d __attribute__((vector_size(32)));
 
+/* cc[i] = cos(x_i) cp_i - sin(x_i) sp_i, x_i = x[i] a place on the unit circle cs (cos, sin of
+ * 2 pi x / nc interleaved), for i < n; then x[i] advances by m[i] (mod nc, ncm = nc - 1): the
+ * lines' cos(Omega xi_k + phi) at successive entries k. */
+#if SIM_GUST_AVX2
+/* Four lines at once (gathers from the circle), the same operations as circle(). */
+__attribute__((target("avx2"))) static int circle_avx2(int n, int32_t *x, const int32_t *m,
+                                                       const double *cp, const double *sp,
+                                                       const double *cs, int32_t ncm, double *cc) {
+  const __m128i mask = _mm_set1_epi32(ncm);
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m128i xi = _mm_loadu_si128((const __m128i *)(x + i)), x2 = _mm_slli_epi32(xi, 1);
+    const __m256d c = _mm256_i32gather_pd(cs, x2, 8), s = _mm256_i32gather_pd(cs + 1, x2, 8);
+    _mm256_storeu_pd(cc + i, _mm256_sub_pd(_mm256_mul_pd(c, _mm256_loadu_pd(cp + i)),
+                                           _mm256_mul_pd(s, _mm256_loadu_pd(sp + i))));
+    _mm_storeu_si128(
+        (__m128i *)(x + i),
+        _mm_and_si128(_mm_add_epi32(xi, _mm_loadu_si128((const __m128i *)(m + i))), mask));
+  }
+  return i;
+}
+#endif
+
+static inline void circle(int simd, int n, int32_t *restrict x, const int32_t *restrict m,
+                          const double *restrict cp, const double *restrict sp,
+                          const double *restrict cs, int32_t ncm, double *restrict cc) {
+  int i = 0;
+#if SIM_GUST_AVX2
+  if (simd) i = circle_avx2(n, x, m, cp, sp, cs, ncm, cc);
+#else
+  (void)simd;
+#endif
+  for (; i < n; i++) {
+    const double *u = cs + 2 * (size_t)x[i];
+    cc[i] = u[0] * cp[i] - u[1] * sp[i];
+    x[i] = (x[i] + m[i]) & ncm;
+  }
+}
+
 /* Fills group gi's tables from the levels' amplitudes lv (as choose_levels leaves them) and
  * the unit circle cs (cos, sin of 2 pi k / nc, interleaved; nc a multiple of the group's n).
  * Entry by entry: per component, the group's lines' cos(Omega xi_k + phi) (their index m k
@@ -431,8 +478,8 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
   if (g->n_lines[2] > nmx) nmx = g->n_lines[2];
   /* per component: the group's lines (step m on the circle, phase cos/sin), amplitudes
    * line-major */
-  int64_t *m = malloc(sizeof(int64_t) * 3 * (size_t)(nmx + 1));
-  double *ph = malloc(sizeof(double) * 6 * (size_t)(nmx + 1));
+  int32_t *m = malloc(sizeof(int32_t) * 6 * (size_t)(nmx + 1)), *x = m + 3 * (size_t)(nmx + 1);
+  double *ph = malloc(sizeof(double) * 6 * (size_t)(nmx + 1)), *sp = ph + 3 * (size_t)(nmx + 1);
   double *restrict cc = malloc(sizeof(double) * (size_t)(nmx + 1));
   v4d *at = aligned_alloc(sizeof(v4d), sizeof(v4d) * 3 * (size_t)(nmx + 1) * (size_t)(Kp / 4));
   if (!m || !ph || !cc || !at) {
@@ -449,9 +496,10 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
       const gust_line *L = &g->lines[j][i];
       if (L->group != gi) continue;
       const size_t r = (size_t)j * (nmx + 1) + ng[j];
-      m[r] = llround(L->omega / G->q) * stride; /* the omega is an exact multiple of q */
-      ph[2 * r] = cos(L->phase);
-      ph[2 * r + 1] = sin(L->phase);
+      m[r] = (int32_t)(llround(L->omega / G->q) * stride); /* omega: a multiple of q */
+      x[r] = 0;
+      ph[r] = cos(L->phase);
+      sp[r] = sin(L->phase);
       for (int b = 0; b < Kp / 4; b++)
         for (int q = 0; q < 4; q++) {
           int l = 4 * b + q;
@@ -465,12 +513,7 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
     float *e = G->val + (size_t)k * 4 * (size_t)K;
     for (int j = 0; j < 3; j++) {
       const size_t r0 = (size_t)j * (nmx + 1);
-      const int64_t *restrict mj = m + r0;
-      const double *restrict pj = ph + 2 * r0;
-      for (int i = 0; i < ng[j]; i++) { /* (m k mod n) (nc / n): its place on the circle */
-        const double *u = cs + 2 * ((mj[i] * k) & (nc - 1));
-        cc[i] = u[0] * pj[2 * i] - u[1] * pj[2 * i + 1];
-      }
+      circle(g->simd, ng[j], x + r0, m + r0, ph + r0, sp + r0, cs, (int32_t)(nc - 1), cc);
       const v4d *a = at + r0 * (size_t)nb;
       int b = 0;
       for (; b + 2 <= nb; b += 2) { /* two blocks of four levels per pass over the lines */
@@ -624,6 +667,9 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
   g->dir[1] = sin(w->direction_rad);
   g->conv_fixed = td->convection_m_s;
   g->ramp_s = type ? td->ramp_s : 0.0;
+#if SIM_GUST_AVX2
+  g->simd = __builtin_cpu_supports("avx2") ? 1 : 0;
+#endif
   for (int j = 0; j < 3; j++) {
     g->n_lines[j] = nl[j];
     if (nl[j]) memcpy(g->lines[j], lines_tmp[j], sizeof(gust_line) * (size_t)nl[j]);
@@ -695,6 +741,11 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
     row[R_C] = td->convection_m_s >= 0.0 ? td->convection_m_s : u;
     row[R_LAM] = level_coord(g->n_lev, g->lev_h0, g->lev_h1, z);
     row[R_SHAPE] = sim_wind_profile_shape(w, z);
+  }
+  for (int r = 0; r < grid->n; r++) { /* the differences to the next row (0 for the last) */
+    double *row = g->rows + ROW * (size_t)r;
+    for (int x = R_SU; x <= R_SHAPE; x++)
+      row[R_D + x] = r + 1 < grid->n ? row[ROW + x] - row[x] : 0.0;
   }
 
   /* wind time step of the cached path (docs/model.md 13.7): the rms error of linear
@@ -868,8 +919,8 @@ typedef struct gust_point {
   float wl;          /* weight of the upper level */
 } gust_point;
 
-/* The height row below z (the next is r0 + ROW) and the weight of the next, z clamped to
- * the table. */
+/* The height row below z (its values and the differences to the next row: the same numbers
+ * as r1 - r0) and the weight of the next, z clamped to the table. */
 __attribute__((always_inline)) static inline const double *height_row(const sim_gust *g, double z,
                                                                       double *w) {
   double s = (z - g->z0) * g->inv_dz;
@@ -883,18 +934,18 @@ __attribute__((always_inline)) static inline const double *height_row(const sim_
 __attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
                                                            gust_point *q) {
   double w;
-  const double *r0 = height_row(g, p[2], &w), *r1 = r0 + ROW;
+  const double *r = height_row(g, p[2], &w);
   q->xp = p[0] * g->dir[0] + p[1] * g->dir[1];
-  q->c = r0[R_C] + w * (r1[R_C] - r0[R_C]);
-  q->su = r0[R_SU] + w * (r1[R_SU] - r0[R_SU]);
-  q->sv = r0[R_SV] + w * (r1[R_SV] - r0[R_SV]);
-  q->sw = r0[R_SW] + w * (r1[R_SW] - r0[R_SW]);
-  q->shape = r0[R_SHAPE] + w * (r1[R_SHAPE] - r0[R_SHAPE]);
+  q->c = r[R_C] + w * r[R_D + R_C];
+  q->su = r[R_SU] + w * r[R_D + R_SU];
+  q->sv = r[R_SV] + w * r[R_D + R_SV];
+  q->sw = r[R_SW] + w * r[R_D + R_SW];
+  q->shape = r[R_SHAPE] + w * r[R_D + R_SHAPE];
   const int K = g->n_lev;
   q->l = 0;
   q->wl = 0.0f;
   if (K > 1) {
-    double lam = r0[R_LAM] + w * (r1[R_LAM] - r0[R_LAM]);
+    double lam = r[R_LAM] + w * r[R_D + R_LAM];
     int l = (int)lam;
     if (l > K - 2) l = K - 2;
     q->l = l;
@@ -983,7 +1034,7 @@ void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[
 
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes) {
   if (!g || !g->n_groups || n_nodes < 1) return 0;
-  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 4 arrays of 3n */
+  return CACHE_HEAD + CACHE_NODE * (size_t)n_nodes; /* head, then 5 arrays of 3n */
 }
 
 void sim_gust_cache_reset(double *cache) {
@@ -995,6 +1046,16 @@ void sim_gust_cache_set_step(const sim_gust *g, double *cache, double dt) {
   double mw = dt > g->dtw ? ceil(dt * g->inv_dtw * (1.0 - 1e-12)) : 1.0;
   if (mw != (cache[1] > 1.0 ? cache[1] : 1.0)) cache[0] = NAN; /* a new window: refill */
   cache[1] = mw;
+}
+
+int sim_gust_set_simd(sim_gust *g, int on) {
+#if SIM_GUST_AVX2
+  g->simd = on && __builtin_cpu_supports("avx2") ? 1 : 0;
+#else
+  (void)on;
+  g->simd = 0;
+#endif
+  return g->simd;
 }
 
 double sim_gust_wind_dt(const sim_gust *g) {
@@ -1011,46 +1072,156 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
     air[i] += a[i] + w * b[i];
 }
 
-/* A window change, per node: the velocity since the last change ((pos - last) inv_el, 0 when
- * !next), last = pos, the line's start (the previous end value, or the field at the node at
- * t0 when !next) and its end, the field at t1 at the point pos + v (t1 - t): one height
- * look-up and one table evaluation per node (none where sigma is 0: the ground). AVX2 where
- * the CPU has it (VEX encoding, one-instruction floor): the same IEEE operations in the same
- * order, no contraction (-std=c11), so the same numbers as the default clone. */
+#if SIM_GUST_AVX2
+/* point_at + field_at_r (+ the ground's zero) for the four points p[0..11] at time t (ramp r)
+ * into e[0..11], with AVX2: the height, the rows, the level, xi and each group's entry and
+ * weight four nodes at once (the same IEEE operations in the same order: the same numbers as
+ * the per-node code), the table reads and their blend per node. Returns 0 (and writes nothing)
+ * if an entry index is out of the 32-bit range or NaN (the per-node code then takes them). */
+__attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const double *p, double t,
+                                                      double r, double *e) {
+  const __m128i three = _mm_setr_epi32(0, 3, 6, 9);
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d x = _mm256_i32gather_pd(p, three, 8), y = _mm256_i32gather_pd(p + 1, three, 8),
+                z = _mm256_i32gather_pd(p + 2, three, 8);
+  __m256d s = _mm256_mul_pd(_mm256_sub_pd(z, _mm256_set1_pd(g->z0)), _mm256_set1_pd(g->inv_dz));
+  s = _mm256_and_pd(_mm256_cmp_pd(s, zero, _CMP_GT_OQ), s); /* !(s > 0): 0, NaN too */
+  const __m256d smax = _mm256_set1_pd(g->smax);
+  s = _mm256_blendv_pd(s, smax, _mm256_cmp_pd(s, smax, _CMP_GT_OQ));
+  const __m128i ri = _mm256_cvttpd_epi32(s);
+  const __m256d w = _mm256_sub_pd(s, _mm256_cvtepi32_pd(ri));
+  const __m128i ro = _mm_slli_epi32(ri, 4); /* ROW = 16 doubles */
+  _Static_assert(ROW == 16, "the row offset is a shift by 4");
+  const double *rows = g->rows;
+#define ROWV(X)                                                                                    \
+  _mm256_add_pd(_mm256_i32gather_pd(rows + (X), ro, 8),                                            \
+                _mm256_mul_pd(w, _mm256_i32gather_pd(rows + R_D + (X), ro, 8)))
+  const __m256d c = ROWV(R_C), su = ROWV(R_SU), sv = ROWV(R_SV), sw = ROWV(R_SW);
+  const __m256d xp = _mm256_add_pd(_mm256_mul_pd(x, _mm256_set1_pd(g->dir[0])),
+                                   _mm256_mul_pd(y, _mm256_set1_pd(g->dir[1])));
+  const int K = g->n_lev;
+  __m128i lv = _mm_setzero_si128();
+  __m128 wl = _mm_setzero_ps();
+  if (K > 1) {
+    const __m256d lam = ROWV(R_LAM);
+    lv = _mm_min_epi32(_mm256_cvttpd_epi32(lam), _mm_set1_epi32(K - 2));
+    wl = _mm256_cvtpd_ps(_mm256_sub_pd(lam, _mm256_cvtepi32_pd(lv)));
+  }
+#undef ROWV
+  const __m256d xi = _mm256_sub_pd(xp, _mm256_mul_pd(c, _mm256_set1_pd(t)));
+  const int ng = g->n_groups;
+  int o0[N_GROUPS][4], o1[N_GROUPS][4];
+  float f[N_GROUPS][4];
+  const __m128i l4 = _mm_slli_epi32(lv, 2), k4 = _mm_set1_epi32(4 * K);
+  for (int k = 0; k < ng; k++) {
+    const gust_group *G = &g->grp[k];
+    const __m256d sx = _mm256_mul_pd(xi, _mm256_set1_pd(G->inv_dxi));
+    const __m256d fl = _mm256_round_pd(sx, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+    const __m256d big = _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), fl),
+                                      _mm256_set1_pd(2147483000.0), _CMP_NLT_UQ);
+    if (_mm256_movemask_pd(big)) return 0;
+    const __m128i kk = _mm256_cvttpd_epi32(fl), mask = _mm_set1_epi32((int)G->mask);
+    _mm_storeu_ps(f[k], _mm256_cvtpd_ps(_mm256_sub_pd(sx, fl)));
+    const __m128i i0 = _mm_and_si128(kk, mask);
+    const __m128i i1 = _mm_and_si128(_mm_add_epi32(kk, _mm_set1_epi32(1)), mask);
+    _mm_storeu_si128((__m128i *)o0[k], _mm_add_epi32(_mm_mullo_epi32(i0, k4), l4));
+    _mm_storeu_si128((__m128i *)o1[k], _mm_add_epi32(_mm_mullo_epi32(i1, k4), l4));
+  }
+  float wls[4];
+  _mm_storeu_ps(wls, wl);
+  __m128 acc[4];
+  for (int j = 0; j < 4; j++) { /* the reads and blends, per node (field_at_r) */
+    __m128 a = _mm_setzero_ps();
+    for (int k = 0; k < ng; k++) {
+      const float *v0 = g->grp[k].val + o0[k][j], *v1 = g->grp[k].val + o1[k][j];
+      const __m128 fk = _mm_set1_ps(f[k][j]);
+      const __m128 x0 = _mm_loadu_ps(v0), x1 = _mm_loadu_ps(v1);
+      __m128 v = _mm_add_ps(x0, _mm_mul_ps(fk, _mm_sub_ps(x1, x0)));
+      if (K > 1) {
+        const __m128 y0 = _mm_loadu_ps(v0 + 4), y1 = _mm_loadu_ps(v1 + 4);
+        const __m128 yv = _mm_add_ps(y0, _mm_mul_ps(fk, _mm_sub_ps(y1, y0)));
+        v = _mm_add_ps(v, _mm_mul_ps(_mm_set1_ps(wls[j]), _mm_sub_ps(yv, v)));
+      }
+      a = _mm_add_ps(a, v);
+    }
+    acc[j] = a;
+  }
+  _MM_TRANSPOSE4_PS(acc[0], acc[1], acc[2], acc[3]); /* u, v, w (and 0) of the four nodes */
+  const __m256d rr = _mm256_set1_pd(r);
+  const __m256d gu = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[0])), su);
+  const __m256d gv = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[1])), sv);
+  const __m256d gw = _mm256_mul_pd(_mm256_mul_pd(rr, _mm256_cvtps_pd(acc[2])), sw);
+  const __m256d dx = _mm256_set1_pd(g->dir[0]), dy = _mm256_set1_pd(g->dir[1]);
+  /* the ground (sigma 0 for u, v and w): 0 */
+  const __m256d air = _mm256_or_pd(
+      _mm256_or_pd(_mm256_cmp_pd(su, zero, _CMP_NEQ_UQ), _mm256_cmp_pd(sv, zero, _CMP_NEQ_UQ)),
+      _mm256_cmp_pd(sw, zero, _CMP_NEQ_UQ));
+  double o[3][4];
+  _mm256_storeu_pd(o[0],
+                   _mm256_and_pd(air, _mm256_sub_pd(_mm256_mul_pd(gu, dx), _mm256_mul_pd(gv, dy))));
+  _mm256_storeu_pd(o[1],
+                   _mm256_and_pd(air, _mm256_add_pd(_mm256_mul_pd(gu, dy), _mm256_mul_pd(gv, dx))));
+  _mm256_storeu_pd(o[2], _mm256_and_pd(air, gw));
+  for (int j = 0; j < 4; j++) {
+    e[3 * j] = o[0][j];
+    e[3 * j + 1] = o[1][j];
+    e[3 * j + 2] = o[2][j];
+  }
+  return 1;
+}
+#endif
+
+/* A window change: per coordinate over contiguous arrays (vectorised), the velocity since the
+ * last change ((pos - last) inv_el, 0 when !next), the predicted point pa = pos + v (t1 - t),
+ * last = pos and the line's start (the previous end value, or the field at the node at t0
+ * when !next); then per node the line's end, the field at t1 at pa: one height look-up and
+ * one table evaluation per node (none where sigma is 0: the ground); then the slopes. AVX2
+ * where the CPU has it (VEX encoding, one-instruction floor): the same IEEE operations in
+ * the same order, no contraction (-std=c11), so the same numbers as the default clone. */
 __attribute__((target_clones("avx2", "default"))) static void
-window_fill(const sim_gust *g, int n, const double *pos, double *last, double inv_el, int next,
-            double t, double t0, double t1, double *val, double *slope, double *g1) {
+window_fill(const sim_gust *g, int n, const double *restrict pos, double *restrict last,
+            double inv_el, int next, double t, double t0, double t1, double *restrict val,
+            double *restrict slope, double *restrict g1, double *restrict pa) {
   const double tau = t1 - t;
   const double r0 = t0 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t0) : 1.0;
   const double r1 = t1 < g->ramp_s ? sim_turbulence_ramp(&g->wind.turbulence, t1) : 1.0;
-  for (int k = 0; k < n; k++) {
-    const double *p = pos + 3 * k;
-    double *l = last + 3 * k, *a = val + 3 * k, *b = slope + 3 * k, *e = g1 + 3 * k;
-    double v[3] = {0.0, 0.0, 0.0};
-    if (next)
-      for (int j = 0; j < 3; j++)
-        v[j] = (p[j] - l[j]) * inv_el;
-    l[0] = p[0];
-    l[1] = p[1];
-    l[2] = p[2];
-    gust_point q;
-    if (!next) { /* the value at the window's start, at the node */
-      point_at(g, p, &q);
-      field_at_r(g, &q, t0, r0, e);
+  const size_t n3 = 3 * (size_t)n;
+  gust_point q;
+  if (!next) /* a first window: its start value is the field at the node at t0 */
+    for (int k = 0; k < n; k++) {
+      point_at(g, pos + 3 * k, &q);
+      field_at_r(g, &q, t0, r0, g1 + 3 * k);
     }
-    a[0] = e[0];
-    a[1] = e[1];
-    a[2] = e[2];
-    const double pa[3] = {p[0] + v[0] * tau, p[1] + v[1] * tau, p[2] + v[2] * tau};
-    point_at(g, pa, &q);
+  /* per coordinate, over contiguous arrays (vectorised): the velocity since the last change,
+   * the predicted point, the line's start (the previous end value) */
+  if (next)
+    for (size_t i = 0; i < n3; i++) {
+      const double v = (pos[i] - last[i]) * inv_el;
+      pa[i] = pos[i] + v * tau;
+    }
+  else
+    for (size_t i = 0; i < n3; i++)
+      pa[i] = pos[i] + 0.0 * tau;
+  for (size_t i = 0; i < n3; i++) {
+    last[i] = pos[i];
+    val[i] = g1[i];
+  }
+  int k = 0;
+#if SIM_GUST_AVX2
+  if (g->simd) /* four nodes at once where the CPU has AVX2 (the same numbers) */
+    for (; k + 4 <= n; k += 4)
+      if (!fill4_avx2(g, pa + 3 * k, t1, r1, g1 + 3 * k)) break;
+#endif
+  for (; k < n; k++) { /* per node: the field at t1 at its predicted point */
+    double *e = g1 + 3 * k;
+    point_at(g, pa + 3 * k, &q);
     if (q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0) /* no turbulence there (the ground) */
       e[0] = e[1] = e[2] = 0.0;
     else
       field_at_r(g, &q, t1, r1, e);
-    b[0] = e[0] - a[0];
-    b[1] = e[1] - a[1];
-    b[2] = e[2] - a[2];
   }
+  for (size_t i = 0; i < n3; i++)
+    slope[i] = g1[i] - val[i];
 }
 
 /* The cached path. The gust a node sees is a straight line in time over each window
@@ -1077,7 +1248,8 @@ __attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const
   double s = t * inv_dtw, kf = floor(s), w = s - kf;
   const double k_old = cache[0];
   const size_t n3 = 3 * (size_t)n;
-  double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3;
+  double *val = cache + CACHE_HEAD, *slope = val + n3, *g1 = slope + n3, *last = g1 + n3,
+         *pa = last + n3;
   if (k_old != kf) { /* a new window (NaN: the first call) */
     const double t0 = kf * dtw, t1 = (kf + 1.0) * dtw;
     const int next = k_old == kf - 1.0;
@@ -1086,7 +1258,7 @@ __attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const
     cache[2] = t;
     /* the mean velocity over the last window: (pos - last) / el (none for a first window) */
     const int moving = next && el > 0.0;
-    window_fill(g, n, pos, last, moving ? 1.0 / el : 0.0, moving, t, t0, t1, val, slope, g1);
+    window_fill(g, n, pos, last, moving ? 1.0 / el : 0.0, moving, t, t0, t1, val, slope, g1, pa);
   }
   add_line(air, val, slope, w, 3 * (size_t)n);
   if (g->n_events || g->ns)
