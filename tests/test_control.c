@@ -54,6 +54,18 @@ static sim_control_def lar_control(int enabled, double za_deg) {
   return cd;
 }
 
+/* The model's channels plus the controller's (sim_control_channel_*). */
+static sim_channels *control_channels(const sim_model *m, const sim_control *c) {
+  int ne = sim_control_channel_count(c);
+  const char *names[64], *units[64];
+  assert_true(ne <= 64);
+  for (int i = 0; i < ne; i++) {
+    names[i] = sim_control_channel_name(c, i);
+    units[i] = sim_control_channel_unit(c, i);
+  }
+  return sim_channels_create_extra(m, ne, names, units);
+}
+
 /* Runs the LAR of def with control cd for duration_s; samples every out_dt. */
 static void run_lar(const sim_system_def *def, const sim_control_def *cd, double duration_s,
                     double out_dt, lar_run *out) {
@@ -66,13 +78,7 @@ static void run_lar(const sim_system_def *def, const sim_control_def *cd, double
   assert_int_equal(rc, 0);
   sim_data *d = sim_data_create(m);
   sim_control_start(c, m, d, 1);
-  int ne = sim_control_channel_count(c);
-  const char *names[64], *units[64];
-  for (int i = 0; i < ne; i++) {
-    names[i] = sim_control_channel_name(c, i);
-    units[i] = sim_control_channel_unit(c, i);
-  }
-  sim_channels *ch = sim_channels_create_extra(m, ne, names, units);
+  sim_channels *ch = control_channels(m, c);
   memset(out, 0, sizeof *out);
   out->r.cap = (int)(duration_s / out_dt) + 4;
   out->r.nch = ch->n;
@@ -535,13 +541,7 @@ static void test_winch_ramp_held_at_its_mean(void **state) {
   /* dt_s "auto" divides the control period: one update per period */
   d = sim_data_create(m);
   sim_control_start(c, m, d, 1);
-  int ne = sim_control_channel_count(c);
-  const char *names[64], *units[64];
-  for (int i = 0; i < ne; i++) {
-    names[i] = sim_control_channel_name(c, i);
-    units[i] = sim_control_channel_unit(c, i);
-  }
-  sim_channels *ch = sim_channels_create_extra(m, ne, names, units);
+  sim_channels *ch = control_channels(m, c);
   double *row = calloc((size_t)ch->n, sizeof(double));
   sim_stats *st = calloc((size_t)ch->n, sizeof(sim_stats));
   sim_run_config cfg = sim_default_run_config();
