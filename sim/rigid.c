@@ -897,8 +897,9 @@ static inline double *fresh_cache(const sim_data *d, const sim_rigid *r, int i) 
 }
 
 /* sim_rigid_derivative of body i, the scalar code. */
-static void derivative_one(const sim_model *m, sim_data *d, const sim_rigid *r, int i,
-                           const double *y, double *dydt) {
+__attribute__((noinline)) static void derivative_one(const sim_model *m, sim_data *d,
+                                                     const sim_rigid *r, int i, const double *y,
+                                                     double *dydt) {
   const int k = r->node;
   const double *q = y + r->y0, *w = q + 4, *vo = d->vel + 3 * k;
   double rot[9], rho, u[3];
@@ -993,6 +994,13 @@ static void derivative_one(const sim_model *m, sim_data *d, const sim_rigid *r, 
 static void derivative_avx2(const sim_model *m, sim_data *d, const double *y, double *dydt);
 #endif
 
+/* sim_rigid_derivative with the scalar code. */
+__attribute__((noinline)) static void derivative_scalar(const sim_model *m, sim_data *d,
+                                                        const double *y, double *dydt) {
+  for (int i = 0; i < m->n_rigid; i++)
+    derivative_one(m, d, &m->rigids[i], i, y, dydt);
+}
+
 void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, double *dydt) {
 #if SIM_RIGID_AVX2
   if (m->simd) { /* the same operations, several at a time (bit-identical) */
@@ -1000,8 +1008,7 @@ void sim_rigid_derivative(const sim_model *m, sim_data *d, const double *y, doub
     return;
   }
 #endif
-  for (int i = 0; i < m->n_rigid; i++)
-    derivative_one(m, d, &m->rigids[i], i, y, dydt);
+  derivative_scalar(m, d, y, dydt);
 }
 
 #if SIM_RIGID_AVX2
