@@ -1190,7 +1190,41 @@ AVX2 static inline void hull_avx2(const sim_rigid *r, double rho, __m256d v, __m
   *moo = _mm256_add_pd(mo, _mm256_add_pd(cross3(rn, fh), mnv));
 }
 
-/* derivative_one of body i (no ballonet), its operations in the same order. */
+/* The velocity terms and the inverse mass matrix of body i without a ballonet (derivative_one):
+ * (a, omega_dot) from the loads fb, mb (body axes, about O) into lo (b6[0..3]), hi (b6[4..5]). */
+AVX2 __attribute__((always_inline)) static inline void
+body_solve(const sim_data *d, const sim_rigid *r, int i, const double *w, __m256d wv, __m256d fb,
+           __m256d mb, __m256d *lo_out, __m128d *hi_out) {
+  /* velocity terms, the inverse mass matrix (sim_rigid_derivative) */
+  const double *cache = fresh_cache(d, r, i);
+  __m256d rf, rm;
+  if (r->n_attach) {
+    const double *s1 = cache + 37 + SIM_RIGID_MAX_ATTACH;
+    const __m256d wwr = cross3(wv, cross3(wv, ld3(s1)));
+    rf = _mm256_sub_pd(fb, wwr);
+    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(cache + SIM_RIGID_IO_T, w)));
+  } else {
+    const __m256d wwr = cross3(wv, cross3(wv, _mm256_loadu_pd(r->r_g)));
+    rf = _mm256_sub_pd(fb, _mm256_mul_pd(_mm256_set1_pd(r->mass), wwr));
+    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(r->i_o_t, w)));
+  }
+  /* b6 = M^-1 rhs, column by column: b6[0..3] in lo, b6[4..5] in hi */
+  const double *mt = cache + SIM_RIGID_MINV_T;
+  __m256d lo = _mm256_setzero_pd();
+  __m128d hi = _mm_setzero_pd();
+  for (int c = 0; c < 6; c++) {
+    const __m256d b = _mm256_permute4x64_pd(c < 3 ? rf : rm, 0x55 * (c % 3));
+    const __m256d pl = _mm256_mul_pd(_mm256_loadu_pd(mt + 6 * c), b);
+    const __m128d ph = _mm_mul_pd(_mm_loadu_pd(mt + 6 * c + 4), _mm256_castpd256_pd128(b));
+    lo = c ? _mm256_add_pd(lo, pl) : pl;
+    hi = c ? _mm_add_pd(hi, ph) : ph;
+  }
+  *lo_out = lo;
+  *hi_out = hi;
+}
+
+/* derivative_one of body i, its operations in the same order (a ballonet's coupled equations by
+ * the scalar ballonet_accel). */
 AVX2 __attribute__((always_inline)) static inline void body_avx2(const sim_model *m, sim_data *d,
                                                                  const sim_rigid *r, int i,
                                                                  const double *y, double *dydt) {
@@ -1247,32 +1281,25 @@ AVX2 __attribute__((always_inline)) static inline void body_avx2(const sim_model
     fb = _mm256_add_pd(fb, fav);
     mb = _mm256_add_pd(mb, mav);
   }
+  if (r->bal_on) { /* the ballonet's weight at its displaced centroid: mb[1] +=, mb[2] -= */
+    const double sg = y[r->bal_y] * (r->bal_m * m->gravity);
+    const __m256d t = _mm256_mul_pd(_mm256_set1_pd(sg), _mm256_setr_pd(0.0, rot[8], rot[7], 0.0));
+    mb = _mm256_blend_pd(_mm256_blend_pd(mb, _mm256_add_pd(mb, t), 0x2), _mm256_sub_pd(mb, t), 0x4);
+  }
   /* the total force at O, inertial, for the statics' residual */
   st3(fi, mat3v(rt, fb));
   st3(d->rigid_moment + 3 * i, mat3v(rt, mb));
-  /* velocity terms, the inverse mass matrix (sim_rigid_derivative) */
-  const double *cache = fresh_cache(d, r, i);
-  __m256d rf, rm;
-  if (r->n_attach) {
-    const double *s1 = cache + 37 + SIM_RIGID_MAX_ATTACH;
-    const __m256d wwr = cross3(wv, cross3(wv, ld3(s1)));
-    rf = _mm256_sub_pd(fb, wwr);
-    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(cache + SIM_RIGID_IO_T, w)));
+  __m256d lo;
+  __m128d hi;
+  if (r->bal_on) { /* the coupled 7x7 equations (ballonet_accel, scalar) */
+    double fbs[4], mbs[4], b6[6];
+    _mm256_storeu_pd(fbs, fb);
+    _mm256_storeu_pd(mbs, mb);
+    ballonet_accel(m, d, r, i, y, w, rot, fbs, mbs, b6, dydt + r->bal_y);
+    lo = _mm256_loadu_pd(b6);
+    hi = _mm_loadu_pd(b6 + 4);
   } else {
-    const __m256d wwr = cross3(wv, cross3(wv, _mm256_loadu_pd(r->r_g)));
-    rf = _mm256_sub_pd(fb, _mm256_mul_pd(_mm256_set1_pd(r->mass), wwr));
-    rm = _mm256_sub_pd(mb, cross3(wv, mat3p(r->i_o_t, w)));
-  }
-  /* b6 = M^-1 rhs, column by column: b6[0..3] in lo, b6[4..5] in hi */
-  const double *mt = cache + SIM_RIGID_MINV_T;
-  __m256d lo = _mm256_setzero_pd();
-  __m128d hi = _mm_setzero_pd();
-  for (int c = 0; c < 6; c++) {
-    const __m256d b = _mm256_permute4x64_pd(c < 3 ? rf : rm, 0x55 * (c % 3));
-    const __m256d pl = _mm256_mul_pd(_mm256_loadu_pd(mt + 6 * c), b);
-    const __m128d ph = _mm_mul_pd(_mm_loadu_pd(mt + 6 * c + 4), _mm256_castpd256_pd128(b));
-    lo = c ? _mm256_add_pd(lo, pl) : pl;
-    hi = c ? _mm_add_pd(hi, ph) : ph;
+    body_solve(d, r, i, w, wv, fb, mb, &lo, &hi);
   }
   /* body_rates_out: the node's acceleration R a, q_dot, omega_dot */
   st3(dydt + 3 * m->n_free + 3 * k, mat3v(rt, lo));
@@ -1293,14 +1320,11 @@ AVX2 __attribute__((always_inline)) static inline void body_avx2(const sim_model
   _mm_storeu_pd(dq + 5, hi);
 }
 
-/* sim_rigid_derivative with the AVX2 kernel (a body with a ballonet: the scalar code). */
+/* sim_rigid_derivative with the AVX2 kernel. */
 AVX2 static void derivative_avx2(const sim_model *m, sim_data *d, const double *y, double *dydt) {
   for (int i = 0; i < m->n_rigid; i++) {
     const sim_rigid *r = &m->rigids[i];
-    if (r->bal_on)
-      derivative_one(m, d, r, i, y, dydt);
-    else
-      body_avx2(m, d, r, i, y, dydt);
+    body_avx2(m, d, r, i, y, dydt);
   }
 }
 #undef AVX2

@@ -956,6 +956,10 @@ static void kernel_matches_scalar(const char *what, const sim_system_def *def) {
         q[4 + j] = (it % 4 ? 0.5 : 0.0) * (2.0 * rand() / RAND_MAX - 1.0);           /* rad/s */
         y[3 * m->n_free + 3 * r->node + j] = 15.0 * (2.0 * rand() / RAND_MAX - 1.0); /* m/s */
       }
+      if (r->bal_on) { /* the ballonet air displaced (m), moving (m/s), past its end stop too */
+        y[r->bal_y] = 1.5 * r->bal_slim * (2.0 * rand() / RAND_MAX - 1.0);
+        y[r->bal_y + 1] = 2.0 * rand() / RAND_MAX - 1.0;
+      }
     }
     if (it % 50 == 7) /* no motion relative to the air at all: the degenerate branches */
       for (int i = 0; i < m->n_rigid; i++) {
@@ -987,8 +991,8 @@ static void kernel_matches_scalar(const char *what, const sim_system_def *def) {
 }
 
 /* The AVX2 body kernel (m->simd) against the scalar code: the LAR streamlined body (hull and
- * three fins), its coefficient table, and the examples with attachment points, a harness drag,
- * a lifting gas and four fins. */
+ * three fins; five and eight fins), its coefficient table, and the examples with attachment
+ * points, a harness drag, a lifting gas, four fins and a ballonet. */
 static void test_avx2_kernel_bit_identical(void **state) {
   (void)state;
   sim_system_def def;
@@ -1008,8 +1012,9 @@ static void test_avx2_kernel_bit_identical(void **state) {
     def.points[4].rigid = keep;
   }
   tm_free(&def);
-  static const char *const ex[] = {"lar-streamlined-table", "tcom365-harness", "drao-flight1",
-                                   "tcom365-break", "tcom365-thunderstorm"};
+  static const char *const ex[] = {"lar-streamlined-table", "tcom365-harness",
+                                   "drao-flight1",          "tcom365-break",
+                                   "tcom365-thunderstorm",  "tcom365-ballonet"};
   for (size_t i = 0; i < sizeof ex / sizeof ex[0]; i++) {
     char path[96];
     snprintf(path, sizeof path, "api/examples/%s.json", ex[i]);
