@@ -1,6 +1,6 @@
 /* tests/bench/bench_traj.c - trajectory storage: binary rows during the run (now) against
- * text CSV rows (the format before, still written by the CLI and readable), in one
- * invocation, interleaved:
+ * text CSV rows (the service's format before, still readable; the CLI's trajectory.csv,
+ * which server/traj_pipe formats off the step loop), in one invocation, interleaved:
  *
  *   1. the sample hook: writing one row of api/examples/lar-spherical-turbulent.json (its
  *      real values, captured from a run) through a 64 KiB stdio buffer to a file, as the
