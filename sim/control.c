@@ -31,6 +31,7 @@ struct sim_control {
   double v[SIM_CONTROL_MAX_WINCHES];       /* winch speeds over the current period (m/s) */
   double len[SIM_CONTROL_MAX_WINCHES];     /* the winches' line lengths L_j at d->t (m) */
   double len_end[SIM_CONTROL_MAX_WINCHES]; /* L_j at the end of the step under way (m) */
+  double t_len;                            /* the time len is at (s) */
   double integ[SIM_CONTROL_MAX_WINCHES];   /* int e dt (m s) */
   double dl[SIM_CONTROL_MAX_WINCHES];      /* the PID's last dL_j (m) */
   double held[SIM_CONTROL_MAX_WINCHES];    /* dL_j when the PID went off, faded out (m) */
@@ -320,7 +321,7 @@ void sim_control_start(sim_control *c, const sim_model *m, sim_data *d, int at_e
     memcpy(d->y, c->eq_y, sizeof(double) * 3 * (size_t)m->n_free);
     memset(d->y + 3 * m->n_free, 0, sizeof(double) * 3 * (size_t)m->n_free);
   }
-  c->t_next = c->t_stop = d->t;
+  c->t_next = c->t_stop = c->t_len = d->t;
   c->pid_was_on = -1;
   memset(&c->metrics, 0, sizeof c->metrics);
   c->metrics.start_s = c->metrics_start;
@@ -332,7 +333,6 @@ static const double *node_pos(const sim_model *m, const sim_data *d, int n) {
   return n < m->n_free ? d->y + 3 * n : d->fixed_pos + 3 * (n - m->n_free);
 }
 
-/* Axial force of the winch line's bottom element from the current state (N). */
 /* Axial force of the line's bottom element (N) with the line at length L_m (the winch's
  * length at d->t; d may hold the step's mean length, sim_control_step). */
 static double winch_tension(const sim_model *m, const sim_data *d, int line, double L_m) {
@@ -370,6 +370,11 @@ static void split_error(const sim_control *c, const double *p, const double *pd,
 int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt, sim_error *err) {
   (void)err;
   const double t = d->t;
+  if (t > c->t_len) { /* the caller did not call sim_control_after_step: the step's end is now */
+    for (int j = 0; j < c->nw; j++)
+      c->len[j] = c->len_end[j];
+    c->t_len = t;
+  }
   if (t >= c->t_next - 1e-9 * dt) {
     const double tc = c->def.control_dt_s > 0.0 ? c->def.control_dt_s : dt;
     c->t_next = c->t_stop = t + tc;
@@ -500,6 +505,7 @@ int sim_control_after_step(const sim_model *m, sim_control *c, sim_data *d) {
     c->len[j] = c->len_end[j];
     if (c->len[j] != d->line_length[l]) sim_data_set_line_length(m, d, l, c->len[j]);
   }
+  c->t_len = d->t;
   return 0;
 }
 

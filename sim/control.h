@@ -187,7 +187,9 @@ const double *sim_control_target_lengths(const sim_control *c, int k);
 int sim_control_step(const sim_model *m, sim_control *c, sim_data *d, double dt, sim_error *err);
 
 /* After the step (d->t advanced): the winch lines get their lengths at the step's end, so that
- * samples, tensions and the next update see L_j(t). Returns 0. */
+ * samples, tensions and the next update see L_j(t). Returns 0. (A caller that never calls it
+ * still gets the right winch motion: sim_control_step takes the previous step's end lengths when
+ * d->t has moved on; only its samples then see the lines at the step's mean length.) */
 int sim_control_after_step(const sim_model *m, sim_control *c, sim_data *d);
 
 /* Winch j's line length L_j at the data's time (m) (the controller's own value). */

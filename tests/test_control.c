@@ -536,6 +536,21 @@ static void test_winch_ramp_held_at_its_mean(void **state) {
   }
   for (int j = 0; j < 3; j++) /* exactly v T_c over the period */
     assert_true(fabs(d->line_length[j] - (L0[j] + v[j] * tc)) <= 1e-12 * L0[j]);
+  /* a caller that never calls sim_control_after_step gets the same means over the steps */
+  d->t = 0.0;
+  sim_control_start(c, m, d, 1);
+  d->y[3 * rn + 0] += 0.01;
+  d->y[3 * rn + 2] -= 0.006;
+  moved = 0.0;
+  for (int k = 0; k < 3; k++) {
+    d->t = k * dt;
+    assert_int_equal(sim_control_step(m, c, d, dt, &err), 0);
+    const double a = run[k];
+    for (int j = 0; j < 3; j++)
+      assert_true(fabs(d->line_length[j] - (L0[j] + v[j] * (moved + a - 0.5 * a * a / dt))) <=
+                  1e-12 * L0[j]);
+    moved += a;
+  }
   sim_data_free(d);
 
   /* dt_s "auto" divides the control period: one update per period */
