@@ -5,8 +5,9 @@
  * dt_s 0.001 and at dt_s "auto", interleaved, 3 repetitions each; prints the load, wall min
  * and median, the real-time factors, their ratio, and E_max, P_max and the leash tension std
  * of the automatic run relative to the 1 ms run (targets: >= 1000x real time; within 1%, 3%,
- * 2%). Then the cost of the turbulence at the automatic step and at 1 ms: the same scenario
- * without turbulence, interleaved (target: <= +15% at any dt).
+ * 2%). Then the cost of the turbulence at the automatic step and at 1 ms, and with ros2 at its
+ * automatic step and at 20 ms: the same scenario without turbulence, interleaved (target:
+ * <= +15% at any dt; tests/bench/bench_turb.c wall runs all four steps in one invocation).
  */
 #include <math.h>
 #include <stdio.h>
@@ -159,6 +160,21 @@ int main(void) {
   printf("  ros2 auto / RK4 auto: speed-up %.2f (min), %.2f (median) (target: >= 1000x real time "
          "at the automatic step)\n",
          min3(ra.wall) / min3(r2.wall), med3(ra.wall) / med3(r2.wall));
+  /* the turbulence's cost at the implicit integrator's steps (the same scenarios without it) */
+  api_scenario *s2n = scenario_with(0.0, 0, "ros2", 0, 0.0),
+               *s20n = scenario_with(0.02, 0, "ros2", 0, 0.0);
+  const char *what2[2] = {"turbulence cost at ros2 auto: with vs without (interleaved x3)",
+                          "turbulence cost at ros2 20 ms: with vs without (interleaved x3)"};
+  api_scenario *sw2[2] = {s2, s20}, *sn2[2] = {s2n, s20n};
+  for (int i = 0; i < 2; i++) {
+    result rw, rno;
+    pair(what2[i], sw2[i], sn2[i], &rw, &rno);
+    printf("  with %.3f s, without %.3f s (min): turbulence %+.1f%% (min), %+.1f%% (median)\n",
+           min3(rw.wall), min3(rno.wall), 100.0 * (min3(rw.wall) / min3(rno.wall) - 1.0),
+           100.0 * (med3(rw.wall) / med3(rno.wall) - 1.0));
+  }
+  api_scenario_free(s2n);
+  api_scenario_free(s20n);
   api_scenario_free(s2);
   api_scenario_free(s20);
   /* fine tethers: 80 elements each (issue 15 item 7: >= 3x faster than RK4 at equal accuracy,
