@@ -1130,21 +1130,26 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
   float wls[4];
   _mm_storeu_ps(wls, wl);
   __m128 acc[4];
-  for (int j = 0; j < 4; j++) { /* the reads and blends, per node (field_at_r) */
-    __m128 a = _mm_setzero_ps();
+  for (int j = 0; j < 4; j += 2) { /* the reads and blends (field_at_r), two nodes per vector */
+    __m256 a = _mm256_setzero_ps();
+    const __m256 wlj = _mm256_set_m128(_mm_set1_ps(wls[j + 1]), _mm_set1_ps(wls[j]));
     for (int k = 0; k < ng; k++) {
-      const float *v0 = g->grp[k].val + o0[k][j], *v1 = g->grp[k].val + o1[k][j];
-      const __m128 fk = _mm_set1_ps(f[k][j]);
-      const __m128 x0 = _mm_loadu_ps(v0), x1 = _mm_loadu_ps(v1);
-      __m128 v = _mm_add_ps(x0, _mm_mul_ps(fk, _mm_sub_ps(x1, x0)));
+      const float *val = g->grp[k].val;
+      const float *v0 = val + o0[k][j], *v1 = val + o1[k][j];
+      const float *u0 = val + o0[k][j + 1], *u1 = val + o1[k][j + 1];
+      const __m256 fk = _mm256_set_m128(_mm_set1_ps(f[k][j + 1]), _mm_set1_ps(f[k][j]));
+      const __m256 x0 = _mm256_loadu2_m128(u0, v0), x1 = _mm256_loadu2_m128(u1, v1);
+      __m256 v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
       if (K > 1) {
-        const __m128 y0 = _mm_loadu_ps(v0 + 4), y1 = _mm_loadu_ps(v1 + 4);
-        const __m128 yv = _mm_add_ps(y0, _mm_mul_ps(fk, _mm_sub_ps(y1, y0)));
-        v = _mm_add_ps(v, _mm_mul_ps(_mm_set1_ps(wls[j]), _mm_sub_ps(yv, v)));
+        const __m256 y0 = _mm256_loadu2_m128(u0 + 4, v0 + 4),
+                     y1 = _mm256_loadu2_m128(u1 + 4, v1 + 4);
+        const __m256 yv = _mm256_add_ps(y0, _mm256_mul_ps(fk, _mm256_sub_ps(y1, y0)));
+        v = _mm256_add_ps(v, _mm256_mul_ps(wlj, _mm256_sub_ps(yv, v)));
       }
-      a = _mm_add_ps(a, v);
+      a = _mm256_add_ps(a, v);
     }
-    acc[j] = a;
+    acc[j] = _mm256_castps256_ps128(a);
+    acc[j + 1] = _mm256_extractf128_ps(a, 1);
   }
   _MM_TRANSPOSE4_PS(acc[0], acc[1], acc[2], acc[3]); /* u, v, w (and 0) of the four nodes */
   const __m256d rr = _mm256_set1_pd(r);
