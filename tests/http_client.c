@@ -302,6 +302,22 @@ double wait_status(const char *id, const char *want, double timeout_s) {
   return -1;
 }
 
+double wait_batch(const char *id, double timeout_s) {
+  char path[128];
+  snprintf(path, sizeof path, "/v1/batches/%s", id);
+  double t0 = now_s();
+  while (now_s() - t0 < timeout_s) {
+    resp r = get(path);
+    cJSON *o = json(&r);
+    int done = strcmp(jstr(o, "status"), "running") != 0;
+    cJSON_Delete(o);
+    resp_free(&r);
+    if (done) return now_s() - t0;
+    usleep(20000);
+  }
+  return -1;
+}
+
 /* ---- responses against api/openapi.json ------------------------------------------ */
 
 cJSON *openapi;

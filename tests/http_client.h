@@ -77,6 +77,9 @@ const char *jstr(const cJSON *o, const char *key);
 void submit(const char *body, char id[64]);
 char *status_of(const char *id);
 double wait_status(const char *id, const char *want, double timeout_s);
+/* Polls GET /v1/batches/{id} until its status is no longer "running"; returns the seconds
+ * waited, or -1 after timeout_s. */
+double wait_batch(const char *id, double timeout_s);
 extern int port;       /* port of the server under test, set by the fixture */
 extern cJSON *openapi; /* api/openapi.json, loaded by the test */
 /* Loads api/openapi.json into openapi; 0, or -1 with a message naming the test. */

@@ -134,3 +134,32 @@ void support_expect_body_error(const char *path, int point, const char *key, con
   free(text);
   cJSON_Delete(doc);
 }
+
+api_scenario *support_lar_turbulent(double dt_s, int turbulence, const char *integrator,
+                                    int tether_elements, double duration_s) {
+  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
+  cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
+  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(duration_s));
+  if (integrator)
+    cJSON_ReplaceItemInObjectCaseSensitive(sim, "integrator", cJSON_CreateString(integrator));
+  if (tether_elements > 0) {
+    cJSON *l;
+    cJSON_ArrayForEach(l, cJSON_GetObjectItemCaseSensitive(doc, "lines")) {
+      if (strncmp(cJSON_GetObjectItemCaseSensitive(l, "name")->valuestring, "tether", 6) == 0)
+        cJSON_ReplaceItemInObjectCaseSensitive(l, "elements", cJSON_CreateNumber(tether_elements));
+    }
+  }
+  cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
+  if (dt_s > 0.0)
+    cJSON_AddNumberToObject(sim, "dt_s", dt_s);
+  else
+    cJSON_AddStringToObject(sim, "dt_s", "auto");
+  if (!turbulence)
+    cJSON_DeleteItemFromObjectCaseSensitive(
+        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "environment"),
+                                         "wind"),
+        "turbulence");
+  api_scenario *sc = support_parse_doc(doc);
+  cJSON_Delete(doc);
+  return sc;
+}

@@ -41,6 +41,11 @@ void support_release(struct sim_model *m, struct sim_data *d);
 struct cJSON *support_load_json(const char *path);
 /* A scenario from a JSON document, asserting that it is valid (its errors are printed). */
 struct api_scenario *support_parse_doc(const struct cJSON *doc);
+/* api/examples/lar-spherical-turbulent.json for duration_s (s) at dt_s (s; <= 0: "auto"), with or
+ * without its turbulence, with the integrator named (NULL: the example's) and tether_elements
+ * elements per tether (0: as is): the benches' reference scenario. Asserts that it parses. */
+struct api_scenario *support_lar_turbulent(double dt_s, int turbulence, const char *integrator,
+                                           int tether_elements, double duration_s);
 /* One bad value in an example's body: member key of points[point].body of the scenario in
  * the file at path is set to the JSON text value (replaced, or added), and the scenario must
  * fail with an error at pointer whose message contains fragment (every error is printed). */

@@ -114,8 +114,10 @@ static void test_ros2_solve_inverts_w(void **state) {
 }
 
 /* The streamlined LAR from its statics in a 5 m/s wind, the body's rates and the receiver's
- * velocity kicked, integrated for T with it at dt: the final state (n_state). */
-static void rigid_run(const sim_integrator_type *it, double dt, double T, double *out) {
+ * velocity kicked, integrated for T with it at dt: the final state into out (cap doubles); its
+ * size and the body's first state entry (the quaternion) into *ns and *q0. */
+static void rigid_run(const sim_integrator_type *it, double dt, double T, double *out, int cap,
+                      int *ns, int *q0) {
   sim_system_def def;
   tm_lar_streamlined(&def, 5.0);
   sim_model *m;
@@ -137,7 +139,10 @@ static void rigid_run(const sim_integrator_type *it, double dt, double T, double
   for (long i = 0; i < n; i++)
     assert_int_equal(it->step(m, d, dt), 0);
   assert_int_equal(d->n_slack, 0);
+  assert_true(m->n_state <= cap);
   memcpy(out, d->y, sizeof(double) * (size_t)m->n_state);
+  *ns = m->n_state;
+  *q0 = m->rigids[0].y0;
   support_release(m, d);
   tm_free(&def);
 }
@@ -149,20 +154,12 @@ static void test_ros2_second_order_rigid(void **state) {
   (void)state;
   const double T = 0.4;
   double ref[4096], y[4096];
-  rigid_run(&sim_integrator_rk4, 1e-4, T, ref);
-  sim_system_def def;
-  tm_lar_streamlined(&def, 5.0);
-  sim_model *m;
-  sim_error err;
-  assert_int_equal(sim_model_create(&def, &m, &err), 0);
-  const int ns = m->n_state, q0 = m->rigids[0].y0;
-  assert_true(ns <= 4096);
-  sim_model_free(m);
-  tm_free(&def);
+  int ns, q0;
+  rigid_run(&sim_integrator_rk4, 1e-4, T, ref, 4096, &ns, &q0);
   double e[3], eq[3];
   const double dts[3] = {0.004, 0.002, 0.001};
   for (int k = 0; k < 3; k++) {
-    rigid_run(&sim_integrator_ros2, dts[k], T, y);
+    rigid_run(&sim_integrator_ros2, dts[k], T, y, 4096, &ns, &q0);
     e[k] = eq[k] = 0.0;
     for (int i = 0; i < ns; i++)
       e[k] = fmax(e[k], fabs(y[i] - ref[i]));

@@ -1014,18 +1014,7 @@ static void test_runs_without_trajectory(void **state) {
   snprintf(bid, sizeof bid, "%s", jstr(o, "id"));
   cJSON_Delete(o);
   resp_free(&r);
-  snprintf(path, sizeof path, "/v1/batches/%s", bid);
-  double t0 = now_s();
-  for (;;) {
-    r = get(path);
-    o = json(&r);
-    int done = strcmp(jstr(o, "status"), "running") != 0;
-    cJSON_Delete(o);
-    resp_free(&r);
-    if (done) break;
-    assert_true(now_s() - t0 < 120);
-    usleep(20000);
-  }
+  assert_true(wait_batch(bid, 120) >= 0);
   snprintf(path, sizeof path, "/v1/batches/%s/table", bid);
   r = get(path);
   o = json(&r);

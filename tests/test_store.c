@@ -504,15 +504,21 @@ static void test_expired_lease_reclaim(void **state) {
   assert_int_equal(n, 1);
 }
 
+/* Inserts run id and claims it (replica "r", owner "o", a 30 s lease): its lease token. */
+static long long claimed_run(store *st, const char *id) {
+  store_run r = make_run(id, NULL);
+  assert_int_equal(store_insert(st, &r, "queued", "{}"), STORE_OK);
+  store_run c;
+  assert_int_equal(store_claim(st, "r", "o", 1, 30, &c), STORE_OK);
+  long long tok = c.lease_token;
+  store_run_clear(&c);
+  return tok;
+}
+
 static void test_chunks(void **state) {
   fx *f = *state;
   assert_true(store_shared(f->st));
-  store_run r = make_run("k1", NULL);
-  assert_int_equal(store_insert(f->st, &r, "queued", "{}"), STORE_OK);
-  store_run c;
-  assert_int_equal(store_claim(f->st, "r", "o", 1, 30, &c), STORE_OK);
-  long long tok = c.lease_token;
-  store_run_clear(&c);
+  long long tok = claimed_run(f->st, "k1");
   unsigned char blob[3000];
   for (int i = 0; i < (int)sizeof blob; i++)
     blob[i] = (unsigned char)(i * 7); /* every byte value, NULs included */
@@ -552,12 +558,7 @@ static void test_chunks(void **state) {
  * same through the one reader. */
 static void test_traj_db_formats(void **state) {
   fx *f = *state;
-  store_run r = make_run("k1", NULL);
-  assert_int_equal(store_insert(f->st, &r, "queued", "{}"), STORE_OK);
-  store_run c;
-  assert_int_equal(store_claim(f->st, "r", "o", 1, 30, &c), STORE_OK);
-  long long tok = c.lease_token;
-  store_run_clear(&c);
+  long long tok = claimed_run(f->st, "k1");
   enum { NCH = 129, ROWS = 2500 }; /* 1040-byte rows: 2.6 MB, 3 chunks */
   sim_channel *chs = calloc(NCH, sizeof *chs);
   for (int k = 0; k < NCH; k++) {

@@ -76,16 +76,7 @@ static int service_batch(const char *def, int workers, double *wall, double *run
   snprintf(id, sizeof id, "%s", jstr(o, "id"));
   cJSON_Delete(o);
   resp_free(&r);
-  snprintf(path, sizeof path, "/v1/batches/%s", id);
-  for (;;) {
-    r = get(path);
-    o = json(&r);
-    int done = strcmp(jstr(o, "status"), "running") != 0;
-    cJSON_Delete(o);
-    resp_free(&r);
-    if (done) break;
-    usleep(20000);
-  }
+  if (wait_batch(id, 3600) < 0) return 1;
   *wall = now_s() - t0;
   snprintf(path, sizeof path, "/v1/batches/%s/table", id);
   r = get(path);

@@ -35,36 +35,12 @@ typedef struct result {
   double wall[3], e_max, p_max, t_std, dt;
 } result;
 
-/* The example for 600 s at dt (<= 0: "auto"), with or without turbulence; integrator and the
- * tethers' element count (0: as is) and duration (0: 600 s) by scenario_with. */
+/* The example for duration (0: 600 s) at dt (<= 0: "auto"), with or without turbulence, the
+ * integrator and the tethers' element count (0: as is): support_lar_turbulent. */
 static api_scenario *scenario_with(double dt, int turbulence, const char *integrator,
                                    int tether_elements, double duration) {
-  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
-  cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
-  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s",
-                                         cJSON_CreateNumber(duration > 0.0 ? duration : 600));
-  if (integrator)
-    cJSON_ReplaceItemInObjectCaseSensitive(sim, "integrator", cJSON_CreateString(integrator));
-  if (tether_elements > 0) {
-    cJSON *l;
-    cJSON_ArrayForEach(l, cJSON_GetObjectItemCaseSensitive(doc, "lines")) {
-      if (strncmp(cJSON_GetObjectItemCaseSensitive(l, "name")->valuestring, "tether", 6) == 0)
-        cJSON_ReplaceItemInObjectCaseSensitive(l, "elements", cJSON_CreateNumber(tether_elements));
-    }
-  }
-  cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
-  if (dt > 0.0)
-    cJSON_AddNumberToObject(sim, "dt_s", dt);
-  else
-    cJSON_AddStringToObject(sim, "dt_s", "auto");
-  if (!turbulence)
-    cJSON_DeleteItemFromObjectCaseSensitive(
-        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "environment"),
-                                         "wind"),
-        "turbulence");
-  api_scenario *sc = support_parse_doc(doc);
-  cJSON_Delete(doc);
-  return sc;
+  return support_lar_turbulent(dt, turbulence, integrator, tether_elements,
+                               duration > 0.0 ? duration : 600.0);
 }
 
 static api_scenario *scenario(double dt, int turbulence) {

@@ -42,24 +42,8 @@
 /* The example at step dt ("auto" or seconds) for duration (s), with or without the turbulence,
  * with its integrator or the one named (NULL: the example's, RK4). */
 static api_scenario *scenario(const char *dt, int turb, double duration, const char *integrator) {
-  cJSON *doc = support_load_json("api/examples/lar-spherical-turbulent.json");
-  cJSON *sim = cJSON_GetObjectItemCaseSensitive(doc, "simulation");
-  cJSON_ReplaceItemInObjectCaseSensitive(sim, "duration_s", cJSON_CreateNumber(duration));
-  cJSON_DeleteItemFromObjectCaseSensitive(sim, "dt_s");
-  if (integrator)
-    cJSON_ReplaceItemInObjectCaseSensitive(sim, "integrator", cJSON_CreateString(integrator));
-  if (strcmp(dt, "auto") == 0)
-    cJSON_AddStringToObject(sim, "dt_s", "auto");
-  else
-    cJSON_AddNumberToObject(sim, "dt_s", atof(dt));
-  if (!turb)
-    cJSON_DeleteItemFromObjectCaseSensitive(
-        cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(doc, "environment"),
-                                         "wind"),
-        "turbulence");
-  api_scenario *sc = support_parse_doc(doc);
-  cJSON_Delete(doc);
-  return sc;
+  return support_lar_turbulent(strcmp(dt, "auto") == 0 ? 0.0 : atof(dt), turb, integrator, 0,
+                               duration);
 }
 
 static int calls(int argc, char **argv) {
