@@ -193,6 +193,7 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 #define TABLE_RES       0.3       /* Omega_max dxi of a group's table (rad) */
 #define TABLE_QUANT     2.0       /* narrowest band of a group / wavenumber quantum */
 #define TABLE_MAX       (1 << 18) /* entries per level and group, at most */
+#define TABLE_SLACK     1.1       /* entries short of the need a table may have (see below) */
 #define LEVEL_TOL       0.01      /* rms relative amplitude error of the level interpolation */
 #define LEVEL_MAX       32
 #define LEVEL_SAMPLES   96
@@ -214,8 +215,10 @@ typedef struct gust_group {
   double dxi;     /* spacing (m) */
   double inv_dxi; /* 1 / spacing (1/m) */
   double q;       /* wavenumber quantum 2 pi / (n dxi) (rad/m) */
-  float *val;     /* n x levels x 4 (u, v, w, 0), normalised by sigma: an entry's levels
-                     adjacent, so a bilinear read touches two places */
+  int16_t *val;   /* n x levels x 4 (u, v, w, 0) in quanta of scale: an entry's levels
+                     adjacent, so a bilinear read touches two places of 16 bytes */
+  float scale[4]; /* the quantum of u, v, w (normalised by sigma) and 0: the largest value
+                     the group's lines can sum to over 32767 */
 } gust_group;
 
 typedef struct gust_line {
@@ -469,6 +472,14 @@ static inline void circle(int simd, int n, int32_t *restrict x, const int32_t *r
  * operations per value as line by line over the whole table (what this replaced: 51 passes
  * over a 2.9 MB accumulator for the finest group), in one pass over the table. AVX2 where
  * the CPU has it (element-wise IEEE operations, no contraction: the same numbers). */
+/* A table value t (normalised by sigma) in quanta of 1 / inv, rounded to the nearest (half
+ * away from zero). */
+static inline int16_t quantum(double t, double inv) {
+  double x = t * inv;
+  x = x > 32767.0 ? 32767.0 : (x < -32767.0 ? -32767.0 : x);
+  return (int16_t)(x >= 0.0 ? x + 0.5 : x - 0.5);
+}
+
 __attribute__((target_clones("avx2", "default"))) static int
 fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, int64_t nc) {
   gust_group *G = &g->grp[gi];
@@ -509,8 +520,23 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
     }
   }
   const int nb = Kp / 4;
+  /* the quantum of each component: the largest sum of the group's amplitudes over the
+   * levels (no entry can exceed it, |cos| <= 1) over 32767 */
+  double inv[3];
+  for (int j = 0; j < 3; j++) {
+    double bound = 0.0;
+    for (int l = 0; l < K; l++) {
+      double b = 0.0;
+      for (int i = 0; i < ng[j]; i++)
+        b += fabs(at[((size_t)j * (nmx + 1) + i) * nb + l / 4][l % 4]);
+      if (b > bound) bound = b;
+    }
+    G->scale[j] = (float)(bound / 32767.0);
+    inv[j] = G->scale[j] > 0.0f ? 1.0 / (double)G->scale[j] : 0.0;
+  }
+  G->scale[3] = 0.0f;
   for (int64_t k = 0; k < n; k++) {
-    float *e = G->val + (size_t)k * 4 * (size_t)K;
+    int16_t *e = G->val + (size_t)k * 4 * (size_t)K;
     for (int j = 0; j < 3; j++) {
       const size_t r0 = (size_t)j * (nmx + 1);
       circle(g->simd, ng[j], x + r0, m + r0, ph + r0, sp + r0, cs, (int32_t)(nc - 1), cc);
@@ -523,8 +549,8 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
           t1 += a[(size_t)i * nb + b + 1] * cc[i];
         }
         for (int q = 0; q < 4; q++) {
-          e[4 * (4 * b + q) + j] = (float)t0[q];
-          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = (float)t1[q];
+          e[4 * (4 * b + q) + j] = quantum(t0[q], inv[j]);
+          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = quantum(t1[q], inv[j]);
         }
       }
       if (b < nb) {
@@ -532,11 +558,11 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
         for (int i = 0; i < ng[j]; i++)
           t0 += a[(size_t)i * nb + b] * cc[i];
         for (int q = 0; q < 4 && 4 * b + q < K; q++)
-          e[4 * (4 * b + q) + j] = (float)t0[q];
+          e[4 * (4 * b + q) + j] = quantum(t0[q], inv[j]);
       }
     }
     for (int l = 0; l < K; l++)
-      e[4 * l + 3] = 0.0f;
+      e[4 * l + 3] = 0;
   }
   free(m);
   free(ph);
@@ -606,6 +632,15 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
       int64_t n_e = 1;
       while ((double)n_e * dxi < period && n_e < TABLE_MAX)
         n_e <<= 1;
+      /* a power of two just above the need would double the table for a few per cent: the
+       * one below, the spacing and the period sharing the shortfall (each by at most
+       * sqrt(TABLE_SLACK)) */
+      if (n_e > 1 && period <= TABLE_SLACK * (double)(n_e / 2) * dxi) {
+        n_e /= 2;
+        double r = sqrt(period / ((double)n_e * dxi));
+        dxi *= r;
+        period /= r;
+      }
       grp[gi].n = (int)n_e;
       grp[gi].mask = n_e - 1;
       if ((double)n_e * dxi >= period) dxi = period / (double)n_e; /* finer, exact period */
@@ -715,7 +750,7 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
     int bad = !cs;
     for (int gi = 0; !bad && gi < g->n_groups; gi++) {
       gust_group *G = &g->grp[gi];
-      size_t bytes = sizeof(float) * 4 * (size_t)G->n * (size_t)n_lev;
+      size_t bytes = sizeof(int16_t) * 4 * (size_t)G->n * (size_t)n_lev;
       G->val = malloc(bytes);
       bad = !G->val || !is_pow2_ok(G->n) || fill_group(g, gi, nmax, lv, cs, nc);
       g->table_bytes += bytes;
@@ -962,6 +997,11 @@ static inline v4f v4f_load(const float *p) {
   memcpy(&v, p, sizeof v);
   return v;
 }
+/* A table entry's four quanta as floats (exact). */
+static inline v4f v4f_q(const int16_t *p) {
+  v4f v = {(float)p[0], (float)p[1], (float)p[2], (float)p[3]};
+  return v;
+}
 
 /* Turbulence at a set-up point at time t, inertial (m/s), the table path. 4 floats per
  * entry (u, v, w, 0) so the interpolation runs on whole vectors. */
@@ -981,16 +1021,16 @@ __attribute__((always_inline)) static inline void field_at_r(const sim_gust *g, 
       int64_t kk = (int64_t)fl;
       float f = (float)(sx - fl);
       const size_t k4 = 4 * (size_t)K; /* an entry's levels are adjacent */
-      const float *a = G->val + 4 * (size_t)l;
-      const float *a0 = a + k4 * (size_t)(kk & G->mask),
-                  *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
-      v4f x0 = v4f_load(a0), x1 = v4f_load(a1);
+      const int16_t *a = G->val + 4 * (size_t)l;
+      const int16_t *a0 = a + k4 * (size_t)(kk & G->mask),
+                    *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
+      v4f x0 = v4f_q(a0), x1 = v4f_q(a1);
       v4f v = x0 + f * (x1 - x0);
       if (K > 1) {
-        v4f y0 = v4f_load(a0 + 4), y1 = v4f_load(a1 + 4);
+        v4f y0 = v4f_q(a0 + 4), y1 = v4f_q(a1 + 4);
         v += wl * (y0 + f * (y1 - y0) - v);
       }
-      acc += v;
+      acc += v * v4f_load(G->scale);
     }
     gu = ramp * acc[0] * q->su;
     gv = ramp * acc[1] * q->sv;
@@ -1073,6 +1113,11 @@ __attribute__((target_clones("avx2", "default"))) static void add_line(double *r
 }
 
 #if SIM_GUST_AVX2
+/* Eight table quanta (two entries of four) as floats (exact). */
+__attribute__((target("avx2"))) static inline __m256 q8(__m128i x) {
+  return _mm256_cvtepi32_ps(_mm256_cvtepi16_epi32(x));
+}
+
 /* point_at + field_at_r (+ the ground's zero) for the four points p[0..11] at time t (ramp r)
  * into e[0..11], with AVX2: the height, the rows, the level, xi and each group's entry and
  * weight four nodes at once (the same IEEE operations in the same order: the same numbers as
@@ -1134,19 +1179,30 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
     __m256 a = _mm256_setzero_ps();
     const __m256 wlj = _mm256_set_m128(_mm_set1_ps(wls[j + 1]), _mm_set1_ps(wls[j]));
     for (int k = 0; k < ng; k++) {
-      const float *val = g->grp[k].val;
-      const float *v0 = val + o0[k][j], *v1 = val + o1[k][j];
-      const float *u0 = val + o0[k][j + 1], *u1 = val + o1[k][j + 1];
+      const int16_t *val = g->grp[k].val;
+      const int16_t *v0 = val + o0[k][j], *v1 = val + o1[k][j];
+      const int16_t *u0 = val + o0[k][j + 1], *u1 = val + o1[k][j + 1];
       const __m256 fk = _mm256_set_m128(_mm_set1_ps(f[k][j + 1]), _mm_set1_ps(f[k][j]));
-      const __m256 x0 = _mm256_loadu2_m128(u0, v0), x1 = _mm256_loadu2_m128(u1, v1);
-      __m256 v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
-      if (K > 1) {
-        const __m256 y0 = _mm256_loadu2_m128(u0 + 4, v0 + 4),
-                     y1 = _mm256_loadu2_m128(u1 + 4, v1 + 4);
+      __m256 v;
+      if (K > 1) { /* 16 bytes per node and entry: levels l and l + 1 */
+        const __m128i a0 = _mm_loadu_si128((const __m128i *)v0),
+                      b0 = _mm_loadu_si128((const __m128i *)u0),
+                      a1 = _mm_loadu_si128((const __m128i *)v1),
+                      b1 = _mm_loadu_si128((const __m128i *)u1);
+        const __m256 x0 = q8(_mm_unpacklo_epi64(a0, b0)), x1 = q8(_mm_unpacklo_epi64(a1, b1));
+        const __m256 y0 = q8(_mm_unpackhi_epi64(a0, b0)), y1 = q8(_mm_unpackhi_epi64(a1, b1));
+        v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
         const __m256 yv = _mm256_add_ps(y0, _mm256_mul_ps(fk, _mm256_sub_ps(y1, y0)));
         v = _mm256_add_ps(v, _mm256_mul_ps(wlj, _mm256_sub_ps(yv, v)));
+      } else {
+        const __m256 x0 = q8(_mm_unpacklo_epi64(_mm_loadl_epi64((const __m128i *)v0),
+                                                _mm_loadl_epi64((const __m128i *)u0)));
+        const __m256 x1 = q8(_mm_unpacklo_epi64(_mm_loadl_epi64((const __m128i *)v1),
+                                                _mm_loadl_epi64((const __m128i *)u1)));
+        v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
       }
-      a = _mm256_add_ps(a, v);
+      const __m128 sc = _mm_loadu_ps(g->grp[k].scale);
+      a = _mm256_add_ps(a, _mm256_mul_ps(v, _mm256_set_m128(sc, sc)));
     }
     acc[j] = _mm256_castps256_ps128(a);
     acc[j + 1] = _mm256_extractf128_ps(a, 1);
