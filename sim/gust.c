@@ -1125,34 +1125,59 @@ __attribute__((target("avx2"))) static inline __m256 q8(__m128i x) {
  * if an entry index is out of the 32-bit range or NaN (the per-node code then takes them). */
 __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const double *p, double t,
                                                       double r, double *e) {
-  const __m128i three = _mm_setr_epi32(0, 3, 6, 9);
   const __m256d zero = _mm256_setzero_pd();
-  const __m256d x = _mm256_i32gather_pd(p, three, 8), y = _mm256_i32gather_pd(p + 1, three, 8),
-                z = _mm256_i32gather_pd(p + 2, three, 8);
+  /* x, y, z of the four nodes from their 12 interleaved doubles: three loads, blends and
+   * lane permutations (cheaper than gathers) */
+  const __m256d pa = _mm256_loadu_pd(p), pb = _mm256_loadu_pd(p + 4), pc = _mm256_loadu_pd(p + 8);
+  const __m256d x = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(pa, pb, 4), pc, 2), 0x6c),
+                y = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(pa, pb, 9), pc, 4), 0xb1),
+                z = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(pa, pb, 2), pc, 9), 0xc6);
   __m256d s = _mm256_mul_pd(_mm256_sub_pd(z, _mm256_set1_pd(g->z0)), _mm256_set1_pd(g->inv_dz));
   s = _mm256_and_pd(_mm256_cmp_pd(s, zero, _CMP_GT_OQ), s); /* !(s > 0): 0, NaN too */
   const __m256d smax = _mm256_set1_pd(g->smax);
   s = _mm256_blendv_pd(s, smax, _mm256_cmp_pd(s, smax, _CMP_GT_OQ));
   const __m128i ri = _mm256_cvttpd_epi32(s);
   const __m256d w = _mm256_sub_pd(s, _mm256_cvtepi32_pd(ri));
-  const __m128i ro = _mm_slli_epi32(ri, 4); /* ROW = 16 doubles */
-  _Static_assert(ROW == 16, "the row offset is a shift by 4");
-  const double *rows = g->rows;
-#define ROWV(X)                                                                                    \
-  _mm256_add_pd(_mm256_i32gather_pd(rows + (X), ro, 8),                                            \
-                _mm256_mul_pd(w, _mm256_i32gather_pd(rows + R_D + (X), ro, 8)))
-  const __m256d c = ROWV(R_C), su = ROWV(R_SU), sv = ROWV(R_SV), sw = ROWV(R_SW);
+  /* the rows: (su, sv, sw, c) and their differences per node, transposed to one vector per
+   * value (loads and shuffles, cheaper than gathers), and lam */
+  _Static_assert(R_SU == 0 && R_SV == 1 && R_SW == 2 && R_C == 3 && R_LAM == 4 && R_D == 8,
+                 "the row layout the loads assume");
+  int rix[4];
+  _mm_storeu_si128((__m128i *)rix, ri);
+  const double *r0 = g->rows + ROW * (size_t)rix[0], *r1 = g->rows + ROW * (size_t)rix[1],
+               *r2 = g->rows + ROW * (size_t)rix[2], *r3 = g->rows + ROW * (size_t)rix[3];
+  __m256d su, sv, sw, c;
+  {
+    const __m256d a0 = _mm256_loadu_pd(r0), a1 = _mm256_loadu_pd(r1), a2 = _mm256_loadu_pd(r2),
+                  a3 = _mm256_loadu_pd(r3);
+    const __m256d d0 = _mm256_loadu_pd(r0 + R_D), d1 = _mm256_loadu_pd(r1 + R_D),
+                  d2 = _mm256_loadu_pd(r2 + R_D), d3 = _mm256_loadu_pd(r3 + R_D);
+    const __m256d t0 = _mm256_unpacklo_pd(a0, a1), t1 = _mm256_unpackhi_pd(a0, a1),
+                  t2 = _mm256_unpacklo_pd(a2, a3), t3 = _mm256_unpackhi_pd(a2, a3);
+    const __m256d u0 = _mm256_unpacklo_pd(d0, d1), u1 = _mm256_unpackhi_pd(d0, d1),
+                  u2 = _mm256_unpacklo_pd(d2, d3), u3 = _mm256_unpackhi_pd(d2, d3);
+    su = _mm256_add_pd(_mm256_permute2f128_pd(t0, t2, 0x20),
+                       _mm256_mul_pd(w, _mm256_permute2f128_pd(u0, u2, 0x20)));
+    sv = _mm256_add_pd(_mm256_permute2f128_pd(t1, t3, 0x20),
+                       _mm256_mul_pd(w, _mm256_permute2f128_pd(u1, u3, 0x20)));
+    sw = _mm256_add_pd(_mm256_permute2f128_pd(t0, t2, 0x31),
+                       _mm256_mul_pd(w, _mm256_permute2f128_pd(u0, u2, 0x31)));
+    c = _mm256_add_pd(_mm256_permute2f128_pd(t1, t3, 0x31),
+                      _mm256_mul_pd(w, _mm256_permute2f128_pd(u1, u3, 0x31)));
+  }
   const __m256d xp = _mm256_add_pd(_mm256_mul_pd(x, _mm256_set1_pd(g->dir[0])),
                                    _mm256_mul_pd(y, _mm256_set1_pd(g->dir[1])));
   const int K = g->n_lev;
   __m128i lv = _mm_setzero_si128();
   __m128 wl = _mm_setzero_ps();
   if (K > 1) {
-    const __m256d lam = ROWV(R_LAM);
+    const __m256d lam0 = _mm256_set_pd(r3[R_LAM], r2[R_LAM], r1[R_LAM], r0[R_LAM]);
+    const __m256d dlam = _mm256_set_pd(r3[R_D + R_LAM], r2[R_D + R_LAM], r1[R_D + R_LAM],
+                                       r0[R_D + R_LAM]);
+    const __m256d lam = _mm256_add_pd(lam0, _mm256_mul_pd(w, dlam));
     lv = _mm_min_epi32(_mm256_cvttpd_epi32(lam), _mm_set1_epi32(K - 2));
     wl = _mm256_cvtpd_ps(_mm256_sub_pd(lam, _mm256_cvtepi32_pd(lv)));
   }
-#undef ROWV
   const __m256d xi = _mm256_sub_pd(xp, _mm256_mul_pd(c, _mm256_set1_pd(t)));
   const int ng = g->n_groups;
   int o0[N_GROUPS][4], o1[N_GROUPS][4];
