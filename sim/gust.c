@@ -472,12 +472,13 @@ static inline void circle(int simd, int n, int32_t *restrict x, const int32_t *r
  * operations per value as line by line over the whole table (what this replaced: 51 passes
  * over a 2.9 MB accumulator for the finest group), in one pass over the table. AVX2 where
  * the CPU has it (element-wise IEEE operations, no contraction: the same numbers). */
-/* A table value t (normalised by sigma) in quanta of 1 / inv, rounded to the nearest (half
- * away from zero). */
-static inline int16_t quantum(double t, double inv) {
-  double x = t * inv;
-  x = x > 32767.0 ? 32767.0 : (x < -32767.0 ? -32767.0 : x);
-  return (int16_t)(x >= 0.0 ? x + 0.5 : x - 0.5);
+typedef int32_t v4i __attribute__((vector_size(16)));
+/* Four table values t (normalised by sigma) in quanta of 1 / inv, rounded to the nearest
+ * (ties to even: adding and taking away 1.5 2^52 rounds any |x| < 2^51 in IEEE double, no
+ * branch); |t| <= the quantum's bound, so |x| <= 32767 (inv has a 1e-9 margin). */
+static inline v4i quanta(v4d t, double inv) {
+  const double big = 6755399441055744.0; /* 1.5 2^52 */
+  return __builtin_convertvector(((t * inv) + big) - big, v4i);
 }
 
 __attribute__((target_clones("avx2", "default"))) static int
@@ -532,7 +533,7 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
       if (b > bound) bound = b;
     }
     G->scale[j] = (float)(bound / 32767.0);
-    inv[j] = G->scale[j] > 0.0f ? 1.0 / (double)G->scale[j] : 0.0;
+    inv[j] = G->scale[j] > 0.0f ? (1.0 - 1e-9) / (double)G->scale[j] : 0.0;
   }
   G->scale[3] = 0.0f;
   for (int64_t k = 0; k < n; k++) {
@@ -548,17 +549,19 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
           t0 += a[(size_t)i * nb + b] * cc[i];
           t1 += a[(size_t)i * nb + b + 1] * cc[i];
         }
+        const v4i q0 = quanta(t0, inv[j]), q1 = quanta(t1, inv[j]);
         for (int q = 0; q < 4; q++) {
-          e[4 * (4 * b + q) + j] = quantum(t0[q], inv[j]);
-          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = quantum(t1[q], inv[j]);
+          e[4 * (4 * b + q) + j] = (int16_t)q0[q];
+          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = (int16_t)q1[q];
         }
       }
       if (b < nb) {
         v4d t0 = {0.0, 0.0, 0.0, 0.0};
         for (int i = 0; i < ng[j]; i++)
           t0 += a[(size_t)i * nb + b] * cc[i];
+        const v4i q0 = quanta(t0, inv[j]);
         for (int q = 0; q < 4 && 4 * b + q < K; q++)
-          e[4 * (4 * b + q) + j] = quantum(t0[q], inv[j]);
+          e[4 * (4 * b + q) + j] = (int16_t)q0[q];
       }
     }
     for (int l = 0; l < K; l++)
