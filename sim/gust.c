@@ -215,8 +215,10 @@ typedef struct gust_group {
   double dxi;     /* spacing (m) */
   double inv_dxi; /* 1 / spacing (1/m) */
   double q;       /* wavenumber quantum 2 pi / (n dxi) (rad/m) */
-  int16_t *val;   /* n x levels x 4 (u, v, w, 0) in quanta of scale: an entry's levels
-                     adjacent, so a bilinear read touches two places of 16 bytes */
+  int16_t *val;   /* levels x (n + 1) x 4 (u, v, w, 0) in quanta of scale, level by level, the
+                     entry n a copy of entry 0: entries k and k + 1 of a level are 16
+                     adjacent bytes, and a node's next windows read the same cache lines */
+  int32_t stride; /* int16 values per level: 4 (n + 1) */
   float scale[4]; /* the quantum of u, v, w (normalised by sigma) and 0: the largest value
                      the group's lines can sum to over 32767 */
 } gust_group;
@@ -536,8 +538,9 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
     inv[j] = G->scale[j] > 0.0f ? (1.0 - 1e-9) / (double)G->scale[j] : 0.0;
   }
   G->scale[3] = 0.0f;
+  const size_t st = (size_t)G->stride;
   for (int64_t k = 0; k < n; k++) {
-    int16_t *e = G->val + (size_t)k * 4 * (size_t)K;
+    int16_t *e = G->val + (size_t)k * 4; /* level l's at e + l st */
     for (int j = 0; j < 3; j++) {
       const size_t r0 = (size_t)j * (nmx + 1);
       circle(g->simd, ng[j], x + r0, m + r0, ph + r0, sp + r0, cs, (int32_t)(nc - 1), cc);
@@ -551,8 +554,8 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
         }
         const v4i q0 = quanta(t0, inv[j]), q1 = quanta(t1, inv[j]);
         for (int q = 0; q < 4; q++) {
-          e[4 * (4 * b + q) + j] = (int16_t)q0[q];
-          if (4 * (b + 1) + q < K) e[4 * (4 * (b + 1) + q) + j] = (int16_t)q1[q];
+          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
+          if (4 * (b + 1) + q < K) e[st * (size_t)(4 * (b + 1) + q) + j] = (int16_t)q1[q];
         }
       }
       if (b < nb) {
@@ -561,12 +564,14 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
           t0 += a[(size_t)i * nb + b] * cc[i];
         const v4i q0 = quanta(t0, inv[j]);
         for (int q = 0; q < 4 && 4 * b + q < K; q++)
-          e[4 * (4 * b + q) + j] = (int16_t)q0[q];
+          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
       }
     }
     for (int l = 0; l < K; l++)
-      e[4 * l + 3] = 0;
+      e[st * (size_t)l + 3] = 0;
   }
+  for (int l = 0; l < K; l++) /* entry n: entry 0 again (the period) */
+    memcpy(G->val + st * (size_t)l + 4 * (size_t)n, G->val + st * (size_t)l, 4 * sizeof(int16_t));
   free(m);
   free(ph);
   free(cc);
@@ -753,7 +758,8 @@ int sim_gust_create(const sim_wind_def *w, unsigned long long seed, const sim_gu
     int bad = !cs;
     for (int gi = 0; !bad && gi < g->n_groups; gi++) {
       gust_group *G = &g->grp[gi];
-      size_t bytes = sizeof(int16_t) * 4 * (size_t)G->n * (size_t)n_lev;
+      G->stride = (int32_t)(4 * ((int64_t)G->n + 1));
+      size_t bytes = sizeof(int16_t) * (size_t)G->stride * (size_t)n_lev;
       G->val = malloc(bytes);
       bad = !G->val || !is_pow2_ok(G->n) || fill_group(g, gi, nmax, lv, cs, nc);
       g->table_bytes += bytes;
@@ -1023,14 +1029,11 @@ __attribute__((always_inline)) static inline void field_at_r(const sim_gust *g, 
       double sx = xi * G->inv_dxi, fl = floor(sx); /* one instruction in the AVX2 clones */
       int64_t kk = (int64_t)fl;
       float f = (float)(sx - fl);
-      const size_t k4 = 4 * (size_t)K; /* an entry's levels are adjacent */
-      const int16_t *a = G->val + 4 * (size_t)l;
-      const int16_t *a0 = a + k4 * (size_t)(kk & G->mask),
-                    *a1 = a + k4 * (size_t)((kk + 1) & G->mask);
-      v4f x0 = v4f_q(a0), x1 = v4f_q(a1);
+      const int16_t *a0 = G->val + (size_t)G->stride * (size_t)l + 4 * (size_t)(kk & G->mask);
+      v4f x0 = v4f_q(a0), x1 = v4f_q(a0 + 4); /* entries kk and kk + 1 */
       v4f v = x0 + f * (x1 - x0);
       if (K > 1) {
-        v4f y0 = v4f_q(a0 + 4), y1 = v4f_q(a1 + 4);
+        v4f y0 = v4f_q(a0 + G->stride), y1 = v4f_q(a0 + G->stride + 4); /* level l + 1 */
         v += wl * (y0 + f * (y1 - y0) - v);
       }
       acc += v * v4f_load(G->scale);
@@ -1183,9 +1186,8 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
   }
   const __m256d xi = _mm256_sub_pd(xp, _mm256_mul_pd(c, _mm256_set1_pd(t)));
   const int ng = g->n_groups;
-  int o0[N_GROUPS][4], o1[N_GROUPS][4];
+  int o0[N_GROUPS][4];
   float f[N_GROUPS][4];
-  const __m128i l4 = _mm_slli_epi32(lv, 2), k4 = _mm_set1_epi32(4 * K);
   for (int k = 0; k < ng; k++) {
     const gust_group *G = &g->grp[k];
     const __m256d sx = _mm256_mul_pd(xi, _mm256_set1_pd(G->inv_dxi));
@@ -1196,9 +1198,8 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
     const __m128i kk = _mm256_cvttpd_epi32(fl), mask = _mm_set1_epi32((int)G->mask);
     _mm_storeu_ps(f[k], _mm256_cvtpd_ps(_mm256_sub_pd(sx, fl)));
     const __m128i i0 = _mm_and_si128(kk, mask);
-    const __m128i i1 = _mm_and_si128(_mm_add_epi32(kk, _mm_set1_epi32(1)), mask);
-    _mm_storeu_si128((__m128i *)o0[k], _mm_add_epi32(_mm_mullo_epi32(i0, k4), l4));
-    _mm_storeu_si128((__m128i *)o1[k], _mm_add_epi32(_mm_mullo_epi32(i1, k4), l4));
+    _mm_storeu_si128((__m128i *)o0[k], _mm_add_epi32(_mm_mullo_epi32(lv, _mm_set1_epi32(G->stride)),
+                                                     _mm_slli_epi32(i0, 2)));
   }
   float wls[4];
   _mm_storeu_ps(wls, wl);
@@ -1208,26 +1209,20 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
     const __m256 wlj = _mm256_set_m128(_mm_set1_ps(wls[j + 1]), _mm_set1_ps(wls[j]));
     for (int k = 0; k < ng; k++) {
       const int16_t *val = g->grp[k].val;
-      const int16_t *v0 = val + o0[k][j], *v1 = val + o1[k][j];
-      const int16_t *u0 = val + o0[k][j + 1], *u1 = val + o1[k][j + 1];
+      const int16_t *v0 = val + o0[k][j], *u0 = val + o0[k][j + 1];
       const __m256 fk = _mm256_set_m128(_mm_set1_ps(f[k][j + 1]), _mm_set1_ps(f[k][j]));
-      __m256 v;
-      if (K > 1) { /* 16 bytes per node and entry: levels l and l + 1 */
-        const __m128i a0 = _mm_loadu_si128((const __m128i *)v0),
-                      b0 = _mm_loadu_si128((const __m128i *)u0),
-                      a1 = _mm_loadu_si128((const __m128i *)v1),
-                      b1 = _mm_loadu_si128((const __m128i *)u1);
-        const __m256 x0 = q8(_mm_unpacklo_epi64(a0, b0)), x1 = q8(_mm_unpacklo_epi64(a1, b1));
-        const __m256 y0 = q8(_mm_unpackhi_epi64(a0, b0)), y1 = q8(_mm_unpackhi_epi64(a1, b1));
-        v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
+      /* 16 bytes per node and level: entries kk and kk + 1 */
+      const __m128i a0 = _mm_loadu_si128((const __m128i *)v0),
+                    b0 = _mm_loadu_si128((const __m128i *)u0);
+      const __m256 x0 = q8(_mm_unpacklo_epi64(a0, b0)), x1 = q8(_mm_unpackhi_epi64(a0, b0));
+      __m256 v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
+      if (K > 1) { /* level l + 1 */
+        const int32_t st = g->grp[k].stride;
+        const __m128i a1 = _mm_loadu_si128((const __m128i *)(v0 + st)),
+                      b1 = _mm_loadu_si128((const __m128i *)(u0 + st));
+        const __m256 y0 = q8(_mm_unpacklo_epi64(a1, b1)), y1 = q8(_mm_unpackhi_epi64(a1, b1));
         const __m256 yv = _mm256_add_ps(y0, _mm256_mul_ps(fk, _mm256_sub_ps(y1, y0)));
         v = _mm256_add_ps(v, _mm256_mul_ps(wlj, _mm256_sub_ps(yv, v)));
-      } else {
-        const __m256 x0 = q8(_mm_unpacklo_epi64(_mm_loadl_epi64((const __m128i *)v0),
-                                                _mm_loadl_epi64((const __m128i *)u0)));
-        const __m256 x1 = q8(_mm_unpacklo_epi64(_mm_loadl_epi64((const __m128i *)v1),
-                                                _mm_loadl_epi64((const __m128i *)u1)));
-        v = _mm256_add_ps(x0, _mm256_mul_ps(fk, _mm256_sub_ps(x1, x0)));
       }
       const __m128 sc = _mm_loadu_ps(g->grp[k].scale);
       a = _mm256_add_ps(a, _mm256_mul_ps(v, _mm256_set_m128(sc, sc)));
