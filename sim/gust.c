@@ -206,7 +206,7 @@ static const double group_edge[N_GROUPS - 1] = {0.01, 0.2}; /* rad/m */
 /* doubles per node: the window's line (value, slope: 3 + 3, read at every call), the value at
  * the window's end (3), the position at the last window change (3), the predicted point (3) */
 #define CACHE_NODE 15
-#define CACHE_HEAD 3 /* window index, window multiple, time of the last window change */
+#define CACHE_HEAD 3 /* window index, window length (s), time of the last window change */
 enum { R_SU, R_SV, R_SW, R_C, R_LAM, R_SHAPE, R_D = 8 }; /* R_D + x: row r + 1's x - row r's */
 
 typedef struct gust_group {
@@ -1072,6 +1072,13 @@ void sim_gust_add(const sim_gust *g, double t, int n, const double *pos, double 
   }
 }
 
+int sim_gust_calm_at(const sim_gust *g, const double pos[3]) {
+  if (g->n_events || g->ns) return 0;
+  gust_point q;
+  point_at(g, pos, &q);
+  return q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0;
+}
+
 void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[3]) {
   perturbation(g, t, pos, out);
 }
@@ -1089,9 +1096,10 @@ void sim_gust_cache_reset(double *cache) {
 
 void sim_gust_cache_set_step(const sim_gust *g, double *cache, double dt) {
   if (!cache || !g || !g->n_groups) return;
-  double mw = dt > g->dtw ? ceil(dt * g->inv_dtw * (1.0 - 1e-12)) : 1.0;
-  if (mw != (cache[1] > 1.0 ? cache[1] : 1.0)) cache[0] = NAN; /* a new window: refill */
-  cache[1] = mw;
+  /* dt_w, or two steps when they are longer (see sim/gust.h) */
+  double win = dt > 0.5 * g->dtw ? 2.0 * dt : g->dtw;
+  if (win != (cache[1] > 0.0 ? cache[1] : g->dtw)) cache[0] = NAN; /* a new window: refill */
+  cache[1] = win;
 }
 
 int sim_gust_set_simd(sim_gust *g, int on) {
@@ -1292,9 +1300,20 @@ window_fill(const sim_gust *g, int n, const double *restrict pos, double *restri
   }
   int k = 0;
 #if SIM_GUST_AVX2
-  if (g->simd) /* four nodes at once where the CPU has AVX2 (the same numbers) */
+  if (g->simd) { /* four nodes at once where the CPU has AVX2 (the same numbers) */
     for (; k + 4 <= n; k += 4)
       if (!fill4_avx2(g, pa + 3 * k, t1, r1, g1 + 3 * k)) break;
+    if (k + 2 <= n && k + 4 > n) { /* the last two or three, padded with copies of the last
+                                     (cheaper than one at a time; one alone is not) */
+      double p4[12], e4[12];
+      for (int j = 0; j < 4; j++)
+        memcpy(p4 + 3 * j, pa + 3 * (k + j < n ? k + j : n - 1), 3 * sizeof(double));
+      if (fill4_avx2(g, p4, t1, r1, e4)) {
+        memcpy(g1 + 3 * k, e4, 3 * sizeof(double) * (size_t)(n - k));
+        k = n;
+      }
+    }
+  }
 #endif
   for (; k < n; k++) { /* per node: the field at t1 at its predicted point */
     double *e = g1 + 3 * k;
@@ -1326,9 +1345,9 @@ __attribute__((target_clones("avx2", "default"))) void sim_gust_add_cached(const
     sim_gust_add(g, t, n, pos, air);
     return;
   }
-  /* the window: dt_w, or a whole multiple of it covering one integration step (cache[1]) */
-  const double mw = cache[1] > 1.0 ? cache[1] : 1.0;
-  const double dtw = mw > 1.0 ? mw * g->dtw : g->dtw, inv_dtw = mw > 1.0 ? 1.0 / dtw : g->inv_dtw;
+  /* the window: dt_w, or two integration steps (cache[1], sim_gust_cache_set_step) */
+  const int own = cache[1] > 0.0 && cache[1] != g->dtw;
+  const double dtw = own ? cache[1] : g->dtw, inv_dtw = own ? 1.0 / dtw : g->inv_dtw;
   double s = t * inv_dtw, kf = floor(s), w = s - kf;
   const double k_old = cache[0];
   const size_t n3 = 3 * (size_t)n;

@@ -122,6 +122,10 @@ double sim_gust_wind_dt(const sim_gust *g);                 /* dt_w (s); 0 = no 
  * the setting in force. Set it before runs use g. */
 int sim_gust_set_simd(sim_gust *g, int on);
 
+/* 1 if the perturbation at pos (m) is zero at all times: no deterministic gusts or series, and
+ * no turbulence at its height (sigma 0 there: the ground). */
+int sim_gust_calm_at(const sim_gust *g, const double pos[3]);
+
 /* The perturbation at one point, inertial (m/s) (3): the same numbers as sim_gust_add. */
 void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[3]);
 /* The same with the turbulence summed line by line (no tables): the reference that the

@@ -207,6 +207,9 @@ typedef struct sim_model {
   double *table_nu;     /* kinematic viscosity (m^2/s) (table_n) */
   sim_gust *gust;       /* turbulence, gusts, series added to the mean wind (sim/gust.h),
                            its own allocation owned by the model; NULL when none */
+  int gust_nodes;       /* nodes 0 .. gust_nodes - 1 get the perturbations (-): all but the
+                           trailing fixed nodes where they are zero at all times (anchors on
+                           the ground, sim_gust_calm_at) */
   int simd;             /* element kernel: 1 AVX2, 4 elements at a time; 0 scalar (sim/line.h;
                            chosen by sim_model_create from the CPU, sim_model_set_simd); the
                            rigid bodies' kernel too (sim/rigid.c, bit-identical either way) */

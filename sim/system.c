@@ -128,7 +128,7 @@ static void gather(const sim_model *m, sim_data *d, const double *y, double t) {
     d->air_vel[3 * n + 2] = 0.0;
   }
   if (m->gust && !d->steady_air) /* after the mean wind */
-    sim_gust_add_cached(m->gust, d->gust_cache, t, nn, d->pos, d->air_vel);
+    sim_gust_add_cached(m->gust, d->gust_cache, t, m->gust_nodes, d->pos, d->air_vel);
 }
 
 int sim_derivative(const sim_model *m, sim_data *d, double t, const double *y, double *dydt) {
