@@ -410,14 +410,15 @@ static uint64_t field_hash(const sim_gust *g) {
   return h;
 }
 
-/* The tables are pinned bit for bit to what the line-by-line fill (before session 6's
- * entry-by-entry fill) gave, for von Karman with 11 levels (3 groups) and Dryden: a change
- * of the fill's order of operations, of the layout or of the cached path shows here. A
+/* The tables are pinned bit for bit, for von Karman with 11 levels (3 groups) and Dryden: a
+ * change of the fill's order of operations, of the layout or of the cached path shows here. A
  * deliberate change of the field must re-pin these values (and say why); a different libm
- * (cos, sin, pow) would change them too. */
+ * (cos, sin, pow) would change them too. Re-pinned in session 7 (issue 15): the tables hold
+ * 16-bit quanta instead of floats and a table short of its need by at most 10% is not doubled
+ * (sim/gust.c, docs/model.md 13.7); the fill's sums are the same. */
 static void test_tables_pinned(void **state) {
   (void)state;
-  const uint64_t pinned[2] = {0xaee8fd1dd911bc55u, 0xd4d87c8941f85f58u};
+  const uint64_t pinned[2] = {0x6ae52c20f7e5e802u, 0x463ccfb1f8ab9f07u};
   uint64_t h[2];
   for (int mi = 0; mi < 2; mi++) {
     sim_wind_def w = vk_wind(10.0);
@@ -434,8 +435,9 @@ static void test_tables_pinned(void **state) {
 }
 
 /* The window fill's four-node AVX2 path (fill4_avx2) gives the per-node code's numbers bit for
- * bit: two caches on the same calls, one with each path, 13 nodes (three blocks of four and
- * one left over) from below the ground to 1000 m moving at up to ~3 m/s, steps inside the
+ * bit: two caches on the same calls, one with each path, 13, 14 and 15 nodes (three blocks of
+ * four and one left over, or two or three padded to a fourth block) from below the ground to
+ * 1000 m moving at up to ~3 m/s, steps inside the
  * window and longer than it; von Karman with 11 levels, with one level (constant scale
  * lengths) and Dryden. */
 static void test_fill_simd_matches_scalar(void **state) {
@@ -452,16 +454,20 @@ static void test_fill_simd_matches_scalar(void **state) {
       sim_gust_free(g);
       return;
     }
-    enum { NN = 13 };
-    const size_t cs = sim_gust_cache_size(g, NN);
+    enum { NMAX = 15 };
+    const size_t cs = sim_gust_cache_size(g, NMAX);
     double *ca = calloc(cs, sizeof(double)), *cb = calloc(cs, sizeof(double));
-    sim_gust_cache_reset(ca);
-    sim_gust_cache_reset(cb);
-    double pos[3 * NN], a[3 * NN], b[3 * NN], diff = 0.0;
+    double pos[3 * NMAX], a[3 * NMAX], b[3 * NMAX], diff = 0.0;
     long differ = 0;
     for (int s = 0; s < 6000; s++) {
+      /* 13, 14, 15 nodes: one, two (padded) or three (padded) after the blocks of four */
+      const int NN = 13 + s / 2000;
+      if (s % 2000 == 0) {
+        sim_gust_cache_reset(ca);
+        sim_gust_cache_reset(cb);
+      }
       const double dt = s < 3000 ? 0.004 : 0.02, t = s < 3000 ? dt * s : 12.0 + dt * (s - 3000);
-      if (s == 0 || s == 3000) {
+      if (s % 2000 == 0 || s == 3000) {
         sim_gust_cache_set_step(g, ca, dt);
         sim_gust_cache_set_step(g, cb, dt);
       }
@@ -481,7 +487,7 @@ static void test_fill_simd_matches_scalar(void **state) {
         diff = fmax(diff, fabs(a[i] - b[i]));
     }
     double rms = 0.0;
-    for (int i = 6; i < 3 * NN; i++) /* something was computed (nodes 0, 1: the ground, 0) */
+    for (int i = 6; i < 3 * 15; i++) /* something was computed (nodes 0, 1: the ground, 0) */
       rms += a[i] * a[i];
     print_message("variant %d: %ld of 6000 calls differ, largest difference %.3g m/s, |gust| %.3g "
                   "m/s\n",
@@ -732,8 +738,13 @@ static void test_cached_path(void **state) {
   assert_true(cached_error(1e-3, 0.0, 20000) < 0.015);
   assert_true(cached_error(1e-3, 600.0, 5000) < 0.015);
   assert_true(cached_error(4e-3, 600.0, 2000) < 0.015);
-  assert_true(cached_error(10e-3, 0.0, 2000) < 0.02);
-  assert_true(cached_error(20e-3, 600.0, 1000) < 0.03);
+  /* steps over dt_w / 2: the window is two steps (sim_gust_cache_set_step), its error grows
+   * with its length squared; late in the run the sheared field makes the nodes' vertical
+   * swing (1.5 m/s here) count most */
+  assert_true(cached_error(10e-3, 0.0, 2000) < 0.01);
+  assert_true(cached_error(10e-3, 600.0, 2000) < 0.03);
+  assert_true(cached_error(20e-3, 0.0, 1000) < 0.02);
+  assert_true(cached_error(20e-3, 600.0, 1000) < 0.06);
 }
 
 /* Seed 003 §V on the LAR spherical system: equilibrium in calm air, then the wind
