@@ -28,14 +28,22 @@
  *     read by linear interpolation: error <= (0.3)^2/8 = 1.1% of the amplitude of the
  *     shortest line of the group (which, on a -5/3 spectrum, is a small one);
  *   - each table is periodic: its wavenumbers are rounded to multiples of
- *     q_g = 2 pi / P_g, q_g <= (narrowest band of the group) / 4, so every line stays
- *     inside its band and the table covers every xi (period P_g, largest ~ 200 km);
+ *     q_g = 2 pi / P_g, q_g <= (narrowest band of the group) / 2, so every line stays
+ *     inside its band and the table covers every xi (period P_g, largest ~ 125 km);
+ *     entries are a power of two: when the need exceeds one by at most 10%, that one is
+ *     taken and the spacing and the quantum each grow by at most sqrt(1.1) (0.315 rad,
+ *     band / 1.9) instead of doubling the table;
+ *   - the values are 16-bit quanta (the unit: the largest sum of one group's amplitudes,
+ *     over 32767; rounding error <= 1.5e-5 of it), stored level by level so that entries
+ *     k and k + 1 are adjacent: a node's reads in successive windows stay in the same
+ *     cache lines (1.1 MB for the LAR instead of 3.6 MB of floats);
  *   - sigma_j(z) is factored out and read from a height table (0.5 m rows, like the
  *     air table); the normalised amplitudes a_ij(z) change with height through L(z)
  *     and are tabulated at K levels geometric in z, interpolated linearly between
  *     levels; K is the smallest that keeps the rms relative amplitude error below 1%
  *     over the height range (K = 1 when the scale lengths do not depend on height).
- * A node then costs one height-row read and, per group, one bilinear read of 3 floats.
+ * A node then costs one height-row read and, per group, two reads of 16 bytes (entries k,
+ * k + 1 at levels l and l + 1).
  *
  * Deterministic gusts and the series are cheap closed forms (a few flops per node and
  * gust; a series lookup is O(1) on uniform sampling, a binary search otherwise).
@@ -97,22 +105,26 @@ void sim_gust_add(const sim_gust *g, double t, int n, const double *pos, double 
 
 /* The same, with the turbulence updated on a wind time step dt_w (the cached path).
  * cache is per-run state of sim_gust_cache_size(g, n) doubles, set empty by
- * sim_gust_cache_reset. Within a window [t_k, t_k+1] (t_k = k dt_w) each node's turbulence
+ * sim_gust_cache_reset. Within a window [t_k, t_k+1] (t_k = k dt_w, or k 2 dt at long steps:
+ * sim_gust_cache_set_step) each node's turbulence
  * is a straight line in time; when the window changes, the line runs from its previous end
  * value to the field (table path) at t_k+1 at the point the node will then reach, predicted
  * from its position at that call and its mean velocity over the last window (one table
  * evaluation per window and node at any integration step; a first window is evaluated at
- * the node at both ends). dt_w is the largest step that keeps the rms time-interpolation
+ * the node at both ends). Nodes whose perturbation is zero at all times (sim_gust_calm_at)
+ * may be left out of n: the model leaves out its trailing fixed nodes on the ground.
+ * dt_w is the largest step that keeps the rms time-interpolation
  * error <= 0.2% of the rms gust at every height, no line turning by more than 1.5 rad
  * (docs/model.md 13.7). The result depends on the calls' history only through that cache,
  * so one sequence of calls gives bit-identical results. Deterministic gusts and the series
  * are evaluated exactly at every call. cache may be NULL (= the table path). */
 void sim_gust_add_cached(const sim_gust *g, double *cache, double t, int n, const double *pos,
                          double *air);
-/* Sets the cache's window to the integration step dt (s): when dt > dt_w the window is the
- * smallest whole multiple of dt_w not shorter than dt, so that the stages of one step read at
- * most two windows and the field is evaluated once per window (per step) instead of at every
- * stage; dt <= dt_w keeps dt_w (and bit-identical results). NULL cache or no turbulence: no-op. */
+/* Sets the cache's window for the integration step dt (s): dt_w while dt <= dt_w / 2 (and
+ * bit-identical results), else two steps (2 dt): the integrator samples the forcing at its
+ * stage times only, so detail much finer than a step is not resolved by it anyway, and the
+ * field is evaluated once per two steps whatever the number of stages (docs/model.md,
+ * "Turbulence at large steps"). NULL cache or no turbulence: no-op. */
 void sim_gust_cache_set_step(const sim_gust *g, double *cache, double dt);
 size_t sim_gust_cache_size(const sim_gust *g, int n_nodes); /* doubles; 0 = no cache needed */
 void sim_gust_cache_reset(double *cache);                   /* NULL is fine */
