@@ -590,7 +590,8 @@ int sim_model_create(const sim_system_def *def, sim_model **out, sim_error *err)
     rc = sim_gust_create(&def->wind, def->seed, &grid, &m->gust, err);
     m->gust_nodes = m->n_nodes;
     if (!rc && m->gust && !m->n_slaved) /* fixed nodes come after the free ones */
-      while (m->gust_nodes > m->n_free && sim_gust_calm_at(m->gust, m->pos0 + 3 * (m->gust_nodes - 1)))
+      while (m->gust_nodes > m->n_free &&
+             sim_gust_calm_at(m->gust, m->pos0 + 3 * (m->gust_nodes - 1)))
         m->gust_nodes--;
   }
   free(scratch);

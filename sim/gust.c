@@ -1186,8 +1186,8 @@ __attribute__((target("avx2"))) static int fill4_avx2(const sim_gust *g, const d
   __m128 wl = _mm_setzero_ps();
   if (K > 1) {
     const __m256d lam0 = _mm256_set_pd(r3[R_LAM], r2[R_LAM], r1[R_LAM], r0[R_LAM]);
-    const __m256d dlam = _mm256_set_pd(r3[R_D + R_LAM], r2[R_D + R_LAM], r1[R_D + R_LAM],
-                                       r0[R_D + R_LAM]);
+    const __m256d dlam =
+        _mm256_set_pd(r3[R_D + R_LAM], r2[R_D + R_LAM], r1[R_D + R_LAM], r0[R_D + R_LAM]);
     const __m256d lam = _mm256_add_pd(lam0, _mm256_mul_pd(w, dlam));
     lv = _mm_min_epi32(_mm256_cvttpd_epi32(lam), _mm_set1_epi32(K - 2));
     wl = _mm256_cvtpd_ps(_mm256_sub_pd(lam, _mm256_cvtepi32_pd(lv)));
