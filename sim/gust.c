@@ -546,6 +546,21 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
       circle(g->simd, ng[j], x + r0, m + r0, ph + r0, sp + r0, cs, (int32_t)(nc - 1), cc);
       const v4d *a = at + r0 * (size_t)nb;
       int b = 0;
+      for (; b + 3 <= nb; b += 3) { /* three blocks of four levels per pass over the lines */
+        v4d t0 = {0.0, 0.0, 0.0, 0.0}, t1 = t0, t2 = t0;
+        for (int i = 0; i < ng[j]; i++) {
+          const v4d *ai = a + (size_t)i * nb + b;
+          t0 += ai[0] * cc[i];
+          t1 += ai[1] * cc[i];
+          t2 += ai[2] * cc[i];
+        }
+        const v4i q0 = quanta(t0, inv[j]), q1 = quanta(t1, inv[j]), q2 = quanta(t2, inv[j]);
+        for (int q = 0; q < 4; q++) {
+          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
+          e[st * (size_t)(4 * (b + 1) + q) + j] = (int16_t)q1[q];
+          if (4 * (b + 2) + q < K) e[st * (size_t)(4 * (b + 2) + q) + j] = (int16_t)q2[q];
+        }
+      }
       for (; b + 2 <= nb; b += 2) { /* two blocks of four levels per pass over the lines */
         v4d t0 = {0.0, 0.0, 0.0, 0.0}, t1 = t0;
         for (int i = 0; i < ng[j]; i++) {
