@@ -7,7 +7,8 @@
  * of the automatic run relative to the 1 ms run (targets: >= 1000x real time; within 1%, 3%,
  * 2%). Then the cost of the turbulence at the automatic step and at 1 ms, and with ros2 at its
  * automatic step and at 20 ms: the same scenario without turbulence, interleaved (target:
- * <= +15% at any dt; tests/bench/bench_turb.c wall runs all four steps in one invocation).
+ * <= +15% at any dt; 5 rounds at RK4 auto, 7 for ros2, 3 at 1 ms; tests/bench/bench_turb.c
+ * wall runs all four steps in one invocation).
  */
 #include <math.h>
 #include <stdio.h>
@@ -31,8 +32,10 @@ static void load(void) {
   printf("load: %s\n", support_loadavg());
 }
 
+#define REPS_MAX 7
 typedef struct result {
-  double wall[3], e_max, p_max, t_std, dt;
+  double wall[REPS_MAX], e_max, p_max, t_std, dt;
+  int n; /* repetitions run */
 } result;
 
 /* The example for duration (0: 600 s) at dt (<= 0: "auto"), with or without turbulence, the
@@ -70,20 +73,32 @@ static void run(api_scenario *sc, result *r, int rep) {
   cJSON_Delete(sum);
 }
 
-static double med3(const double *w) {
-  double a = w[0], b = w[1], c = w[2];
-  return fmax(fmin(a, b), fmin(fmax(a, b), c));
+static int cmp_double(const void *x, const void *y) {
+  double a = *(const double *)x, b = *(const double *)y;
+  return (a > b) - (a < b);
 }
-static double min3(const double *w) {
-  return fmin(w[0], fmin(w[1], w[2]));
+static double wmed(const result *r) {
+  double w[REPS_MAX];
+  memcpy(w, r->wall, sizeof(double) * (size_t)r->n);
+  qsort(w, (size_t)r->n, sizeof w[0], cmp_double);
+  return r->n % 2 ? w[r->n / 2] : 0.5 * (w[r->n / 2 - 1] + w[r->n / 2]);
+}
+static double wmin(const result *r) {
+  double m = r->wall[0];
+  for (int i = 1; i < r->n; i++)
+    m = fmin(m, r->wall[i]);
+  return m;
 }
 
-static void pair(const char *what, api_scenario *a, api_scenario *b, result *ra, result *rb) {
+/* reps rounds of a then b (interleaved; reps <= REPS_MAX) */
+static void pair(const char *what, api_scenario *a, api_scenario *b, result *ra, result *rb,
+                 int reps) {
   load();
-  for (int rep = 0; rep < 3; rep++) {
+  for (int rep = 0; rep < reps; rep++) {
     run(a, ra, rep);
     run(b, rb, rep);
   }
+  ra->n = rb->n = reps;
   load();
   printf("%s\n", what);
 }
@@ -92,62 +107,61 @@ int main(void) {
   result r1, ra, rn;
   api_scenario *s1 = scenario(1e-3, 1), *sa = scenario(0.0, 1), *sn = scenario(0.0, 0);
   pair("LAR spherical turbulent, 600 s, trajectories off: RK4 1 ms vs dt auto (interleaved x3)", s1,
-       sa, &r1, &ra);
-  printf("  1 ms : wall min %.3f s median %.3f s, real time x%.0f (best)\n", min3(r1.wall),
-         med3(r1.wall), 600.0 / min3(r1.wall));
+       sa, &r1, &ra, 3);
+  printf("  1 ms : wall min %.3f s median %.3f s, real time x%.0f (best)\n", wmin(&r1), wmed(&r1),
+         600.0 / wmin(&r1));
   printf("  auto : dt %.4g s, wall min %.3f s median %.3f s, real time x%.0f (best), x%.0f "
          "(median)\n",
-         ra.dt, min3(ra.wall), med3(ra.wall), 600.0 / min3(ra.wall), 600.0 / med3(ra.wall));
-  printf("  speed-up auto / 1 ms: %.2f (min), %.2f (median)\n", min3(r1.wall) / min3(ra.wall),
-         med3(r1.wall) / med3(ra.wall));
+         ra.dt, wmin(&ra), wmed(&ra), 600.0 / wmin(&ra), 600.0 / wmed(&ra));
+  printf("  speed-up auto / 1 ms: %.2f (min), %.2f (median)\n", wmin(&r1) / wmin(&ra),
+         wmed(&r1) / wmed(&ra));
   printf("  auto vs 1 ms: E_max %+.3f%% (%.5g m), P_max %+.3f%% (%.5g W), leash tension std "
          "%+.3f%% (%.5g N)\n",
          100.0 * (ra.e_max / r1.e_max - 1.0), ra.e_max, 100.0 * (ra.p_max / r1.p_max - 1.0),
          ra.p_max, 100.0 * (ra.t_std / r1.t_std - 1.0), ra.t_std);
   result rt;
-  pair("turbulence cost at dt auto: with vs without (interleaved x3)", sa, sn, &rt, &rn);
+  pair("turbulence cost at dt auto: with vs without (interleaved x5)", sa, sn, &rt, &rn, 5);
   printf("  with %.3f s, without %.3f s (min): turbulence +%.1f%% (min), +%.1f%% (median)\n",
-         min3(rt.wall), min3(rn.wall), 100.0 * (min3(rt.wall) / min3(rn.wall) - 1.0),
-         100.0 * (med3(rt.wall) / med3(rn.wall) - 1.0));
+         wmin(&rt), wmin(&rn), 100.0 * (wmin(&rt) / wmin(&rn) - 1.0),
+         100.0 * (wmed(&rt) / wmed(&rn) - 1.0));
   api_scenario *s1n = scenario(1e-3, 0);
   result r1t, r1n;
-  pair("turbulence cost at dt 1 ms: with vs without (interleaved x3)", s1, s1n, &r1t, &r1n);
+  pair("turbulence cost at dt 1 ms: with vs without (interleaved x3)", s1, s1n, &r1t, &r1n, 3);
   printf("  with %.3f s, without %.3f s (min): turbulence +%.1f%% (min), +%.1f%% (median)\n",
-         min3(r1t.wall), min3(r1n.wall), 100.0 * (min3(r1t.wall) / min3(r1n.wall) - 1.0),
-         100.0 * (med3(r1t.wall) / med3(r1n.wall) - 1.0));
+         wmin(&r1t), wmin(&r1n), 100.0 * (wmin(&r1t) / wmin(&r1n) - 1.0),
+         100.0 * (wmed(&r1t) / wmed(&r1n) - 1.0));
   api_scenario_free(s1n);
   /* the linearly implicit integrator (sim/implicit.h) at its automatic step and at 20 ms */
   result r2, r20;
   api_scenario *s2 = scenario_with(0.0, 1, "ros2", 0, 0.0),
                *s20 = scenario_with(0.02, 1, "ros2", 0, 0.0);
-  pair("LAR spherical turbulent, 600 s, trajectories off: ros2 auto vs ros2 20 ms (interleaved x3)",
-       s2, s20, &r2, &r20);
+  pair("LAR spherical turbulent, 600 s, trajectories off: ros2 auto vs ros2 20 ms (interleaved x5)",
+       s2, s20, &r2, &r20, 5);
   const result *rr[2] = {&r2, &r20};
   for (int i = 0; i < 2; i++) {
     const result *r = rr[i];
     printf("  ros2 %s: dt %.4g s, wall min %.3f s median %.3f s, real time x%.0f (best), x%.0f "
            "(median); vs RK4 1 ms: speed-up %.2f (min), E_max %+.3f%%, P_max %+.3f%%, leash "
            "tension std %+.3f%%\n",
-           i ? "20 ms" : "auto ", r->dt, min3(r->wall), med3(r->wall), 600.0 / min3(r->wall),
-           600.0 / med3(r->wall), min3(r1.wall) / min3(r->wall),
-           100.0 * (r->e_max / r1.e_max - 1.0), 100.0 * (r->p_max / r1.p_max - 1.0),
-           100.0 * (r->t_std / r1.t_std - 1.0));
+           i ? "20 ms" : "auto ", r->dt, wmin(r), wmed(r), 600.0 / wmin(r), 600.0 / wmed(r),
+           wmin(&r1) / wmin(r), 100.0 * (r->e_max / r1.e_max - 1.0),
+           100.0 * (r->p_max / r1.p_max - 1.0), 100.0 * (r->t_std / r1.t_std - 1.0));
   }
   printf("  ros2 auto / RK4 auto: speed-up %.2f (min), %.2f (median) (target: >= 1000x real time "
          "at the automatic step)\n",
-         min3(ra.wall) / min3(r2.wall), med3(ra.wall) / med3(r2.wall));
+         wmin(&ra) / wmin(&r2), wmed(&ra) / wmed(&r2));
   /* the turbulence's cost at the implicit integrator's steps (the same scenarios without it) */
   api_scenario *s2n = scenario_with(0.0, 0, "ros2", 0, 0.0),
                *s20n = scenario_with(0.02, 0, "ros2", 0, 0.0);
-  const char *what2[2] = {"turbulence cost at ros2 auto: with vs without (interleaved x3)",
-                          "turbulence cost at ros2 20 ms: with vs without (interleaved x3)"};
+  const char *what2[2] = {"turbulence cost at ros2 auto: with vs without (interleaved x7)",
+                          "turbulence cost at ros2 20 ms: with vs without (interleaved x7)"};
   api_scenario *sw2[2] = {s2, s20}, *sn2[2] = {s2n, s20n};
   for (int i = 0; i < 2; i++) {
     result rw, rno;
-    pair(what2[i], sw2[i], sn2[i], &rw, &rno);
+    pair(what2[i], sw2[i], sn2[i], &rw, &rno, 7);
     printf("  with %.3f s, without %.3f s (min): turbulence %+.1f%% (min), %+.1f%% (median)\n",
-           min3(rw.wall), min3(rno.wall), 100.0 * (min3(rw.wall) / min3(rno.wall) - 1.0),
-           100.0 * (med3(rw.wall) / med3(rno.wall) - 1.0));
+           wmin(&rw), wmin(&rno), 100.0 * (wmin(&rw) / wmin(&rno) - 1.0),
+           100.0 * (wmed(&rw) / wmed(&rno) - 1.0));
   }
   api_scenario_free(s2n);
   api_scenario_free(s20n);
@@ -162,17 +176,17 @@ int main(void) {
                *sf20 = scenario_with(0.02, 1, "ros2", 80, 120.0),
                *sf1 = scenario_with(1e-3, 1, "rk4", 80, 120.0);
   pair("LAR turbulent with 80 elements per tether, 120 s: RK4 auto vs ros2 auto (interleaved x3)",
-       sf4, sf2, &f4, &f2);
-  pair("  ... and ros2 20 ms vs RK4 auto (interleaved x3)", sf20, sf4, &f20, &f4);
+       sf4, sf2, &f4, &f2, 3);
+  pair("  ... and ros2 20 ms vs RK4 auto (interleaved x3)", sf20, sf4, &f20, &f4, 3);
   run(sf1, &f1, 0);
+  f1.n = 1;
   printf("  RK4 auto: dt %.4g s, wall min %.3f s median %.3f s; ros2 auto: dt %.4g s, wall min "
          "%.3f s median %.3f s; ros2 20 ms: wall min %.3f s median %.3f s\n",
-         f4.dt, min3(f4.wall), med3(f4.wall), f2.dt, min3(f2.wall), med3(f2.wall), min3(f20.wall),
-         med3(f20.wall));
+         f4.dt, wmin(&f4), wmed(&f4), f2.dt, wmin(&f2), wmed(&f2), wmin(&f20), wmed(&f20));
   printf("  speed-up over RK4 auto: ros2 auto %.2f (min) %.2f (median), ros2 20 ms %.2f (min) %.2f "
          "(median)\n",
-         min3(f4.wall) / min3(f2.wall), med3(f4.wall) / med3(f2.wall),
-         min3(f4.wall) / min3(f20.wall), med3(f4.wall) / med3(f20.wall));
+         wmin(&f4) / wmin(&f2), wmed(&f4) / wmed(&f2), wmin(&f4) / wmin(&f20),
+         wmed(&f4) / wmed(&f20));
   printf("  vs RK4 1 ms (%.3f s): E_max RK4 auto %+.3f%%, ros2 auto %+.3f%%, ros2 20 ms %+.3f%%; "
          "P_max %+.3f%%, %+.3f%%, %+.3f%%\n",
          f1.wall[0], 100.0 * (f4.e_max / f1.e_max - 1.0), 100.0 * (f2.e_max / f1.e_max - 1.0),
