@@ -477,7 +477,7 @@ static double num(const cJSON *o, const char *k) {
 static void test_break_examples(void **state) {
   (void)state;
   /* the TCOM 365 in the storm: the tether breaks by load at the storm's peak (the unbroken
-     run, api/examples/tcom365-thunderstorm.json, peaks at 108.9 kN at 183.9 s) */
+     run, api/examples/tcom365-thunderstorm.json, peaks at 111.9 kN at 183.4 s) */
   cJSON *sum = run_example("api/examples/tcom365-break.json");
   const cJSON *ev = cJSON_GetArrayItem(cJSON_GetObjectItem(sum, "events"), 0);
   assert_non_null(ev);
