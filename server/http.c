@@ -1504,7 +1504,7 @@ static enum MHD_Result h_trajectory(server *s, struct MHD_Connection *c, req *r)
   if (rc != TRAJ_OK) return internal_error(s, c, r, "cannot read the trajectory");
   /* a finished run's file no longer changes: its ETag, and 304 for a client that has it */
   char etag[40] = "";
-  if (run_state_terminal(st) && traj_etag(path, &q, r->gzip, etag, sizeof etag) == 0) {
+  if (run_state_terminal(st) && traj_etag(path, r->param, &q, r->gzip, etag, sizeof etag) == 0) {
     const char *inm = header(c, "If-None-Match");
     if (inm && (strstr(inm, etag) || strcmp(inm, "*") == 0)) {
       traj_close(tr);

@@ -393,14 +393,14 @@ void traj_close(traj_reader *r) {
   free(r);
 }
 
-int traj_etag(const char *path, const traj_query *q, int gzip, char *out, size_t len) {
+int traj_etag(const char *path, const char *run_id, const traj_query *q, int gzip, char *out,
+              size_t len) {
   struct stat st;
-  if (stat(path, &st) != 0 || len < 32) return -1;
+  if (stat(path, &st) != 0 || len < 32 || !run_id) return -1;
   char key[512];
-  int n = snprintf(key, sizeof key, "%s|%llu|%llu|%lld|%lld.%09ld|%d|%a|%a|%ld|%ld|%d|",
-                   TRAJ_TEXT_VERSION, (unsigned long long)st.st_dev, (unsigned long long)st.st_ino,
-                   (long long)st.st_size, (long long)st.st_mtim.tv_sec, (long)st.st_mtim.tv_nsec,
-                   (int)q->format, q->t0_s, q->t1_s, q->stride, q->points, gzip);
+  int n =
+      snprintf(key, sizeof key, "%s|%.128s|%lld|%d|%a|%a|%ld|%ld|%d|", TRAJ_TEXT_VERSION, run_id,
+               (long long)st.st_size, (int)q->format, q->t0_s, q->t1_s, q->stride, q->points, gzip);
   struct sha256_ctx ctx;
   sha256_init(&ctx);
   sha256_update(&ctx, n > 0 ? (size_t)n : 0, (const uint8_t *)key);

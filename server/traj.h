@@ -39,13 +39,16 @@ typedef struct traj_reader traj_reader;
 
 enum { TRAJ_OK = 0, TRAJ_ENOFILE = 1, TRAJ_ECHANNEL = 2, TRAJ_EFORMAT = 3, TRAJ_ENOMEM = -1 };
 
-/* The entity tag of the response q makes from the file at path (gzip: its gzip encoding), for
- * a finished run, whose file no longer changes: "t-" and 20 hex digits of a SHA-256 over the
- * file's identity (device, inode, size, modification time), the query, the encoding and the
- * number format's version (TRAJ_TEXT_VERSION), quotes included, into out (>= 32 bytes). A
- * GET with If-None-Match naming it gets 304 without a byte formatted. 0, or -1 (no file). */
+/* The entity tag of the response q makes from run id's file at path (gzip: its gzip encoding),
+ * for a finished run, whose file no longer changes: "t-" and 20 hex digits of a SHA-256 over
+ * the run id, the file's size, the query, the encoding and the number format's version
+ * (TRAJ_TEXT_VERSION), quotes included, into out (>= 32 bytes). Nothing of the local file
+ * system (device, inode, time) goes in, so every replica that serves the run gives the same
+ * tag (they serve the same bytes). A GET with If-None-Match naming it gets 304 without a byte
+ * formatted. 0, or -1 (no file). */
 #define TRAJ_TEXT_VERSION "shortest-1"
-int traj_etag(const char *path, const traj_query *q, int gzip, char *out, size_t len);
+int traj_etag(const char *path, const char *run_id, const traj_query *q, int gzip, char *out,
+              size_t len);
 
 /* Opens path and reads its header. On TRAJ_ECHANNEL msg names the unknown channels. */
 int traj_open(const char *path, const traj_query *q, traj_reader **out, char *msg, size_t msglen);

@@ -303,8 +303,9 @@ static int check_events(const char *id, const char *want_terminal) {
 /* ---- tests ------------------------------------------------------------------------- */
 
 /* Runs submitted through each replica are spread over the replicas' workers; every replica
- * serves every run's record, result and trajectory (bit for bit the same); the record says
- * which replica ran it; /metrics names the replica. */
+ * serves every run's record, result and trajectory (bit for bit the same, with the same
+ * entity tag: one replica's tag is a 304 at another); the record says which replica ran it;
+ * /metrics names the replica. */
 static void test_shared_queue_any_replica_serves(void **state) {
   (void)state;
   reps_up(3);
@@ -335,6 +336,21 @@ static void test_shared_queue_any_replica_serves(void **state) {
       assert_int_equal(tl, rl);
       assert_memory_equal(t, tref, rl);
       free(t);
+      /* the same entity tag from every replica: one replica's tag is a 304 at another */
+      char tpath[128], tag[64], tag_k[64], inm[96];
+      snprintf(tpath, sizeof tpath, "/v1/runs/%.63s/trajectory", ids[i]);
+      port = reps[0].port;
+      resp a = http("GET", tpath, NULL, 0, NULL, 30);
+      assert_int_equal(resp_header(&a, "ETag", tag, sizeof tag), 0);
+      resp_free(&a);
+      snprintf(inm, sizeof inm, "If-None-Match: %s", tag);
+      const char *const h[] = {inm, NULL};
+      port = reps[k].port;
+      resp b = http("GET", tpath, NULL, 0, h, 30);
+      assert_int_equal(b.code, 304);
+      assert_int_equal(resp_header(&b, "ETag", tag_k, sizeof tag_k), 0);
+      assert_string_equal(tag_k, tag);
+      resp_free(&b);
     }
     free(ref);
     free(tref);
