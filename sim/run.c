@@ -395,6 +395,8 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
   const double w0_eps = w0 - 1e-9 * dt;
 
   for (long step = 0; step <= nsteps; step++) {
+    const int sample = step % every == 0 || step == nsteps;
+    const int check = sample || step % cfg->check_every == 0;
     if (step > 0) {
       if (hooks && hooks->before_step) {
         rc = hooks->before_step(hooks->actuator, m, d, dt, err);
@@ -406,7 +408,9 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
       }
       d->t = t0 + step * dt; /* no drift from repeated addition */
       rep->steps++;
-      if (hooks && hooks->after_step) {
+      /* the actuator's end-of-step state where something looks at it: the checks, the samples
+         and the break check (the winches' lengths at d->t; sim/run.h) */
+      if (hooks && hooks->after_step && (check || m->breakable)) {
         rc = hooks->after_step(hooks->actuator, m, d, dt, err);
         if (rc) goto out;
       }
@@ -420,8 +424,7 @@ int sim_run(const sim_model *m, sim_data *d, const sim_channels *c, const sim_ru
       if (m->breakable) rep->breaks += sim_break_check(m, d, dt); /* sim/break.h */
       if (m->n_gas) sim_gas_vent(m, d);                           /* sim/gas.h */
     }
-    int sample = step % every == 0 || step == nsteps;
-    if (sample || step % cfg->check_every == 0) {
+    if (check) {
       sim_update_outputs(m, d);
       if (sim_check_state(m, d, NULL)) {
         rc = diverged(m, d, cfg, err);

@@ -121,8 +121,10 @@ typedef struct sim_run_hooks {
   void *actuator;
   int (*before_step)(void *actuator, const sim_model *m, sim_data *d, double dt, sim_error *err);
   void (*before_sample)(void *actuator, const sim_model *m, const sim_data *d, double *extra);
-  /* After every step (d->t advanced), before the checks and samples; may change line lengths;
-   * nonzero fails the run. NULL = none. */
+  /* After a step (d->t advanced) that is followed by a check or a sample, or after every step
+   * of a breakable model (its break check reads the tensions), before them; may change line
+   * lengths; nonzero fails the run. An actuator must not need it after every step (the next
+   * before_step comes either way). NULL = none. */
   int (*after_step)(void *actuator, const sim_model *m, sim_data *d, double dt, sim_error *err);
 } sim_run_hooks;
 
