@@ -468,6 +468,11 @@ AT_INLINE void line_back(const sim_model *m, sim_data *d, const hubs *H, int l, 
   }
 }
 
+/* Unknowns of hub h (3 a node, 6 a rigid body); 0 for no hub (h < 0). */
+static inline int hub_size(const sim_model *m, int h) {
+  return h >= 0 ? m->hub_off[h + 1] - m->hub_off[h] : 0;
+}
+
 /* F(..., da, db) with da, db in {0, 3, 6} as constants. */
 #define LINE_DISPATCH(F, da, db, ...)                                                              \
   switch (3 * ((da) / 3) + (db) / 3) {                                                             \
@@ -539,19 +544,13 @@ void sim_implicit_solve(const sim_model *m, sim_data *d, double h, double *r) {
   }
   /* per line, one pass from end a to end b (line_forward), the hubs' dense solve, then back along
      every line (line_back); each specialised on the end hubs' sizes */
-  for (int l = 0; l < m->n_lines; l++) {
-    const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
-    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    LINE_DISPATCH(line_forward, da, db, m, d, &H, l, gh, rx, rv);
-  }
+  for (int l = 0; l < m->n_lines; l++)
+    LINE_DISPATCH(line_forward, hub_size(m, m->line_hub[2 * l]),
+                  hub_size(m, m->line_hub[2 * l + 1]), m, d, &H, l, gh, rx, rv);
   if (H.n) cholesky_solve(H.S, H.n, H.b, H.x);
-  for (int l = 0; l < m->n_lines; l++) {
-    const int ha = m->line_hub[2 * l], hb = m->line_hub[2 * l + 1];
-    const int da = ha >= 0 ? m->hub_off[ha + 1] - m->hub_off[ha] : 0;
-    const int db = hb >= 0 ? m->hub_off[hb + 1] - m->hub_off[hb] : 0;
-    LINE_DISPATCH(line_back, da, db, m, d, &H, l, rv);
-  }
+  for (int l = 0; l < m->n_lines; l++)
+    LINE_DISPATCH(line_back, hub_size(m, m->line_hub[2 * l]), hub_size(m, m->line_hub[2 * l + 1]),
+                  m, d, &H, l, rv);
   /* the hubs: k_v of O; a rigid body's k_omega = R^T k_theta, k_q = r_q + gamma h Q k_omega */
   for (int hh = 0; hh < m->n_hubs; hh++) {
     const int o = m->hub_off[hh], node = m->hub_node[hh], rr = m->hub_rigid[hh];
