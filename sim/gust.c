@@ -470,10 +470,11 @@ static inline void circle(int simd, int n, int32_t *restrict x, const int32_t *r
  * the unit circle cs (cos, sin of 2 pi k / nc, interleaved; nc a multiple of the group's n).
  * Entry by entry: per component, the group's lines' cos(Omega xi_k + phi) (their index m k
  * on the circle, rotated by the phase), then per level the sum of a c over the lines in line
- * order, accumulated in double from 0 and stored as float, four levels at once: the same
- * operations per value as line by line over the whole table (what this replaced: 51 passes
- * over a 2.9 MB accumulator for the finest group), in one pass over the table. AVX2 where
- * the CPU has it (element-wise IEEE operations, no contraction: the same numbers). */
+ * order, accumulated in double from 0 and stored as 16-bit quanta (the group's scale), four
+ * levels at once (twelve per pass over the lines): the same operations per value as line by
+ * line over the whole table (what this replaced: 51 passes over a 2.9 MB accumulator for the
+ * finest group), in one pass over the table. AVX2 where the CPU has it (element-wise IEEE
+ * operations, no contraction: the same numbers). */
 typedef int32_t v4i __attribute__((vector_size(16)));
 /* Four table values t (normalised by sigma) in quanta of 1 / inv, rounded to the nearest
  * (ties to even: adding and taking away 1.5 2^52 rounds any |x| < 2^51 in IEEE double, no
@@ -481,6 +482,12 @@ typedef int32_t v4i __attribute__((vector_size(16)));
 static inline v4i quanta(v4d t, double inv) {
   const double big = 6755399441055744.0; /* 1.5 2^52 */
   return __builtin_convertvector(((t * inv) + big) - big, v4i);
+}
+
+/* Component j of block b's four levels (those below K) of an entry e (levels st apart). */
+static inline void put_block(int16_t *e, size_t st, int b, int K, int j, v4i q) {
+  for (int i = 0; i < 4 && 4 * b + i < K; i++)
+    e[st * (size_t)(4 * b + i) + j] = (int16_t)q[i];
 }
 
 __attribute__((target_clones("avx2", "default"))) static int
@@ -554,32 +561,15 @@ fill_group(sim_gust *g, int gi, int nmax, const double *lv, const double *cs, in
           t1 += ai[1] * cc[i];
           t2 += ai[2] * cc[i];
         }
-        const v4i q0 = quanta(t0, inv[j]), q1 = quanta(t1, inv[j]), q2 = quanta(t2, inv[j]);
-        for (int q = 0; q < 4; q++) {
-          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
-          e[st * (size_t)(4 * (b + 1) + q) + j] = (int16_t)q1[q];
-          if (4 * (b + 2) + q < K) e[st * (size_t)(4 * (b + 2) + q) + j] = (int16_t)q2[q];
-        }
+        put_block(e, st, b, K, j, quanta(t0, inv[j]));
+        put_block(e, st, b + 1, K, j, quanta(t1, inv[j]));
+        put_block(e, st, b + 2, K, j, quanta(t2, inv[j]));
       }
-      for (; b + 2 <= nb; b += 2) { /* two blocks of four levels per pass over the lines */
-        v4d t0 = {0.0, 0.0, 0.0, 0.0}, t1 = t0;
-        for (int i = 0; i < ng[j]; i++) {
-          t0 += a[(size_t)i * nb + b] * cc[i];
-          t1 += a[(size_t)i * nb + b + 1] * cc[i];
-        }
-        const v4i q0 = quanta(t0, inv[j]), q1 = quanta(t1, inv[j]);
-        for (int q = 0; q < 4; q++) {
-          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
-          if (4 * (b + 1) + q < K) e[st * (size_t)(4 * (b + 1) + q) + j] = (int16_t)q1[q];
-        }
-      }
-      if (b < nb) {
+      for (; b < nb; b++) { /* the last one or two blocks */
         v4d t0 = {0.0, 0.0, 0.0, 0.0};
         for (int i = 0; i < ng[j]; i++)
           t0 += a[(size_t)i * nb + b] * cc[i];
-        const v4i q0 = quanta(t0, inv[j]);
-        for (int q = 0; q < 4 && 4 * b + q < K; q++)
-          e[st * (size_t)(4 * b + q) + j] = (int16_t)q0[q];
+        put_block(e, st, b, K, j, quanta(t0, inv[j]));
       }
     }
     for (int l = 0; l < K; l++)
@@ -990,6 +980,11 @@ __attribute__((always_inline)) static inline const double *height_row(const sim_
   return g->rows + ROW * (size_t)i;
 }
 
+/* No turbulence at the point: sigma 0 for u, v and w (the ground). */
+static inline int no_turbulence(const gust_point *q) {
+  return q->su == 0.0 && q->sv == 0.0 && q->sw == 0.0;
+}
+
 __attribute__((always_inline)) static inline void point_at(const sim_gust *g, const double *p,
                                                            gust_point *q) {
   double w;
@@ -1091,7 +1086,7 @@ int sim_gust_calm_at(const sim_gust *g, const double pos[3]) {
   if (g->n_events || g->ns) return 0;
   gust_point q;
   point_at(g, pos, &q);
-  return q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0;
+  return no_turbulence(&q);
 }
 
 void sim_gust_eval(const sim_gust *g, double t, const double pos[3], double out[3]) {
@@ -1306,7 +1301,7 @@ window_fill(const sim_gust *g, int n, const double *restrict pos, double *restri
       const double v = (pos[i] - last[i]) * inv_el;
       pa[i] = pos[i] + v * tau;
     }
-  else
+  else /* pos + 0 tau: the numbers of pos + v tau at v = 0 (-0 becomes +0) */
     for (size_t i = 0; i < n3; i++)
       pa[i] = pos[i] + 0.0 * tau;
   for (size_t i = 0; i < n3; i++) {
@@ -1333,7 +1328,7 @@ window_fill(const sim_gust *g, int n, const double *restrict pos, double *restri
   for (; k < n; k++) { /* per node: the field at t1 at its predicted point */
     double *e = g1 + 3 * k;
     point_at(g, pa + 3 * k, &q);
-    if (q.su == 0.0 && q.sv == 0.0 && q.sw == 0.0) /* no turbulence there (the ground) */
+    if (no_turbulence(&q))
       e[0] = e[1] = e[2] = 0.0;
     else
       field_at_r(g, &q, t1, r1, e);
