@@ -109,6 +109,20 @@ const char *support_loadavg(void) {
   return buf;
 }
 
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+void support_sort(double *v, int n) {
+  qsort(v, (size_t)n, sizeof *v, cmp_double);
+}
+
+double support_median(double *v, int n) {
+  support_sort(v, n);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 void support_expect_body_error(const char *path, int point, const char *key, const char *value,
                                const char *pointer, const char *fragment) {
   cJSON *doc = support_load_json(path);

@@ -69,4 +69,8 @@ void support_expect_body_error(const char *path, int point, const char *key, con
 /* The machine's load averages ("1.23 0.98 0.50"), for timing figures; a static buffer. */
 const char *support_loadavg(void);
 
+/* Sorts v[0..n-1] ascending (timings; NaN-free), and the median of the sorted v (n >= 1). */
+void support_sort(double *v, int n);
+double support_median(double *v, int n); /* sorts v */
+
 #endif

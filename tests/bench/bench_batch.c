@@ -43,11 +43,6 @@ static char *grid_definition(double duration) {
   return out;
 }
 
-static int cmp(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
 /* The batch def through an in-process service with `workers` workers (trajectories stored as
  * the scenarios say): the wall time from the POST to the end, the runs' summed wall times, the
  * run count and the data directory's size (MB). Returns 0. */
@@ -146,9 +141,9 @@ int main(void) {
     w2[r] = wall[1][r];
     ratio[r] = wall[0][r] / wall[1][r];
   }
-  qsort(w1, REPS, sizeof *w1, cmp);
-  qsort(w2, REPS, sizeof *w2, cmp);
-  qsort(ratio, REPS, sizeof *ratio, cmp);
+  support_sort(w1, REPS);
+  support_sort(w2, REPS);
+  support_sort(ratio, REPS);
   double med1 = 0.5 * (w1[0] + w1[REPS - 1]), med2 = 0.5 * (w2[0] + w2[REPS - 1]);
   printf("local 1 thread: min %.2f s, median %.2f s = %.0f runs/hour\n", w1[0], med1,
          b->n_runs / w1[0] * 3600);

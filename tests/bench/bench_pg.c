@@ -109,13 +109,8 @@ static char *scenario(double duration_s) {
   return s;
 }
 
-static int cmp_d(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return x < y ? -1 : x > y;
-}
-
 static double pct(double *v, int n, double p) {
-  qsort(v, (size_t)n, sizeof *v, cmp_d);
+  support_sort(v, n);
   int i = (int)(p * (n - 1) + 0.5);
   return v[i < 0 ? 0 : i >= n ? n - 1 : i];
 }

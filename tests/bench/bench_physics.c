@@ -53,19 +53,14 @@ static double run(const api_scenario *sc) {
   return w;
 }
 
-static int cmp(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
 static void pair(const char *what, const api_scenario *a, const api_scenario *b) {
   double wa[REPS], wb[REPS];
   for (int i = 0; i < REPS; i++) {
     wa[i] = run(a);
     wb[i] = run(b);
   }
-  qsort(wa, REPS, sizeof(double), cmp);
-  qsort(wb, REPS, sizeof(double), cmp);
+  support_sort(wa, REPS);
+  support_sort(wb, REPS);
   printf("%s: without %.3f s min, %.3f s median; with %.3f s min, %.3f s median; ratio min "
          "%.4f, median %.4f\n",
          what, wa[0], wa[REPS / 2], wb[0], wb[REPS / 2], wb[0] / wa[0],

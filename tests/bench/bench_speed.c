@@ -73,15 +73,10 @@ static void run(api_scenario *sc, result *r, int rep) {
   cJSON_Delete(sum);
 }
 
-static int cmp_double(const void *x, const void *y) {
-  double a = *(const double *)x, b = *(const double *)y;
-  return (a > b) - (a < b);
-}
 static double wmed(const result *r) {
   double w[REPS_MAX];
   memcpy(w, r->wall, sizeof(double) * (size_t)r->n);
-  qsort(w, (size_t)r->n, sizeof w[0], cmp_double);
-  return r->n % 2 ? w[r->n / 2] : 0.5 * (w[r->n / 2 - 1] + w[r->n / 2]);
+  return support_median(w, r->n);
 }
 static double wmin(const result *r) {
   double m = r->wall[0];

@@ -47,16 +47,6 @@ static void loadavg(const char *when) {
   printf("loadavg %s: %s\n", when, support_loadavg());
 }
 
-static int cmp(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
-static double median(double *v, int n) {
-  qsort(v, (size_t)n, sizeof *v, cmp);
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 static double mono(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -248,10 +238,10 @@ static void service_case(svc s[2], const char *label, const char *body) {
   for (int w = 0; w < 2; w++) {
     double v[MAX_SERVICE_REPS];
     memcpy(v, wall[w], sizeof v);
-    md[w] = median(v, service_reps);
+    md[w] = support_median(v, service_reps);
     mn[w] = v[0];
   }
-  double rmed = median(ratio, service_reps);
+  double rmed = support_median(ratio, service_reps);
   long rows = last[0].rows;
   printf("%s, %ld rows: run wall binary min %.3f s median %.3f s; text CSV min %.3f s median "
          "%.3f s; text/binary min %.3fx, median %.3fx; saved per row %.1f us (medians)\n",
@@ -318,13 +308,13 @@ int main(void) {
   unlink(path);
   double hmd[2], hmn[2];
   for (int b = 0; b < 2; b++) {
-    hmd[b] = median(hook[b], REPS);
+    hmd[b] = support_median(hook[b], REPS);
     hmn[b] = hook[b][0];
   }
   printf("sample hook, %d values a row (%d rows x %d reps): text CSV min %.1f us "
          "median %.1f us; binary min %.2f us median %.2f us; text/binary median %.0fx\n",
          c.ncol, c.rows, REPS, 1e6 * hmn[0], 1e6 * hmd[0], 1e6 * hmn[1], 1e6 * hmd[1],
-         median(hr, REPS));
+         support_median(hr, REPS));
 
   /* 5. the number format, on the same values */
   double fmt[2][REPS], fb[2] = {0, 0}, fr[REPS];
@@ -342,8 +332,8 @@ int main(void) {
   printf("export number format, %d values: %%.17g min %.0f ns median %.0f ns, %.2f bytes a "
          "value; shortest round-trip min %.0f ns median %.0f ns, %.2f bytes a value; "
          "shortest/%%.17g time median %.2fx, bytes %.3fx\n",
-         c.rows * c.ncol, 1e9 * fmn[0], 1e9 * median(fmt[0], REPS), fb[0], 1e9 * fmn[1],
-         1e9 * median(fmt[1], REPS), fb[1], median(fr, REPS), fb[1] / fb[0]);
+         c.rows * c.ncol, 1e9 * fmn[0], 1e9 * support_median(fmt[0], REPS), fb[0], 1e9 * fmn[1],
+         1e9 * support_median(fmt[1], REPS), fb[1], support_median(fr, REPS), fb[1] / fb[0]);
 
   /* 2.-4. the service */
   if (getenv("BENCH_TRAJ_NO_SERVICE")) return 0;

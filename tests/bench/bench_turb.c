@@ -110,15 +110,9 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static int cmp_double(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
-}
-
 static void min_median(double *v, int n, double *mn, double *med) {
-  qsort(v, (size_t)n, sizeof *v, cmp_double);
+  *med = support_median(v, n);
   *mn = v[0];
-  *med = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 #define WALL_MAX_REPS  50
